@@ -1,0 +1,1 @@
+//! hafo-dynamics (under construction)

@@ -1,0 +1,1 @@
+//! hafo-forces (under construction)

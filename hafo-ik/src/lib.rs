@@ -1,0 +1,1 @@
+//! hafo-ik (under construction)

@@ -1,0 +1,1 @@
+//! hafo-ppo (under construction)

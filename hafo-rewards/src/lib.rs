@@ -1,0 +1,1 @@
+//! hafo-rewards (under construction)

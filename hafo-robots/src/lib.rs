@@ -1,0 +1,1 @@
+//! hafo-robots (under construction)
