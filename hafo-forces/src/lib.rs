@@ -79,5 +79,7 @@ pub use randomize::{
     PointSamplerConfig,
 };
 pub use rng::{env_seed, ForceRng};
-pub use schedule::{AnchorSchedule, AnchorTarget, MoveProfile, Phase};
+pub use schedule::{
+    AnchorSchedule, AnchorTarget, MoveProfile, Phase, ScheduleSampler, SuspensionRanges,
+};
 pub use spring::{Rope, RopeConfig, RopeOutput, SpringDamper, SpringDamperConfig, SpringOutput};

@@ -3,7 +3,10 @@
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-use crate::error::{config_at_least, config_finite3, finite, ForceError};
+use rand::SeedableRng;
+
+use crate::error::{config_at_least, config_finite3, config_range, finite, level, ForceError};
+use crate::rng::{uniform_pair, ForceRng};
 
 /// Time profile of a move phase, `s(τ)` for normalised time `τ ∈ [0, 1]`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -225,6 +228,87 @@ impl AnchorSchedule {
     }
 }
 
+/// Ranges for drawing a randomised suspension schedule per episode (hold, lift by `h`, hold, lower by `h`, release),
+/// so lifting, hanging and setting-down vary in timing and tension. HAFO does not publish its schedule: the defaults
+/// are our choice. With the default spring (k = 200 N/m) a lift by `h` adds up to `200·h` N, so heights above
+/// ≈ 1.72 m carry the whole 35 kg G1.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct SuspensionRanges {
+    /// Offset of the anchor's start from the given start point (m), e.g. zero to start at the attachment point.
+    pub start_offset: Vector3<f64>,
+    /// Initial hold (s).
+    pub hold_before_s: (f64, f64),
+    /// Lift height `h` (m), scaled by the curriculum level.
+    pub height_m: (f64, f64),
+    /// Lift duration (s).
+    pub lift_s: (f64, f64),
+    /// Hold at the top (s).
+    pub hold_s: (f64, f64),
+    /// Lowering duration (s).
+    pub lower_s: (f64, f64),
+}
+
+impl Default for SuspensionRanges {
+    fn default() -> Self {
+        Self {
+            start_offset: Vector3::zeros(),
+            hold_before_s: (0.0, 2.0),
+            height_m: (0.0, 2.0),
+            lift_s: (1.0, 3.0),
+            hold_s: (1.0, 5.0),
+            lower_s: (1.0, 3.0),
+        }
+    }
+}
+
+/// Seeded sampler of [`AnchorSchedule::suspension`] schedules from [`SuspensionRanges`].
+#[derive(Debug, Clone)]
+pub struct ScheduleSampler {
+    ranges: SuspensionRanges,
+    rng: ForceRng,
+}
+
+impl ScheduleSampler {
+    /// Validates the ranges (all finite, non-negative, min <= max).
+    pub fn new(ranges: SuspensionRanges, seed: u64) -> Result<Self, ForceError> {
+        config_finite3("suspension.start_offset", &ranges.start_offset)?;
+        config_range("suspension.hold_before_s", ranges.hold_before_s, 0.0)?;
+        config_range("suspension.height_m", ranges.height_m, 0.0)?;
+        config_range("suspension.lift_s", ranges.lift_s, 0.0)?;
+        config_range("suspension.hold_s", ranges.hold_s, 0.0)?;
+        config_range("suspension.lower_s", ranges.lower_s, 0.0)?;
+        Ok(Self {
+            ranges,
+            rng: ForceRng::seed_from_u64(seed),
+        })
+    }
+
+    /// Draws a schedule starting at `start + start_offset`, with the height scaled by `level ∈ [0, 1]`.
+    pub fn sample(
+        &mut self,
+        start: Vector3<f64>,
+        level_value: f64,
+    ) -> Result<AnchorSchedule, ForceError> {
+        crate::error::finite3("suspension.start", &start)?;
+        let s = level(level_value)?;
+        let r = self.ranges;
+        let hold_before = uniform_pair(&mut self.rng, r.hold_before_s);
+        let height = uniform_pair(&mut self.rng, r.height_m) * s;
+        let lift = uniform_pair(&mut self.rng, r.lift_s);
+        let hold = uniform_pair(&mut self.rng, r.hold_s);
+        let lower = uniform_pair(&mut self.rng, r.lower_s);
+        AnchorSchedule::suspension(
+            start + r.start_offset,
+            hold_before,
+            height,
+            lift,
+            hold,
+            lower,
+        )
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -294,6 +378,35 @@ mod tests {
         ));
         let bad = AnchorSchedule::new(Vector3::zeros(), vec![Phase::Hold { duration: -1.0 }]);
         assert!(matches!(bad, Err(ForceError::InvalidConfig { .. })));
+    }
+
+    #[test]
+    fn sampler_draws_within_ranges() {
+        let ranges = SuspensionRanges {
+            height_m: (1.0, 2.0),
+            ..Default::default()
+        };
+        let mut a = ScheduleSampler::new(ranges, 3).unwrap();
+        let mut b = ScheduleSampler::new(ranges, 3).unwrap();
+        for _ in 0..50 {
+            let s = a.sample(Vector3::new(0.0, 0.0, 0.7), 0.5).unwrap();
+            assert_eq!(s, b.sample(Vector3::new(0.0, 0.0, 0.7), 0.5).unwrap());
+            // Phase 1 is the lift: height in [0.5, 1.0] after the 0.5 level.
+            match s.phases[1] {
+                Phase::Move {
+                    displacement,
+                    duration,
+                    ..
+                } => {
+                    assert!(
+                        (0.5..=1.0).contains(&displacement.z) && (1.0..=3.0).contains(&duration)
+                    );
+                }
+                other => panic!("expected a lift, got {other:?}"),
+            }
+            assert!(!s.at(1e3).unwrap().active);
+        }
+        assert!(a.sample(Vector3::zeros(), 2.0).is_err());
     }
 
     #[test]

@@ -100,21 +100,33 @@ impl SpringDamper {
         &self.config
     }
 
-    /// Force on `body` towards the anchor `target`; zero when the target is released.
+    /// Force on `body` towards the anchor `target`, at the configured attachment offset; zero when released.
     pub fn evaluate(
         &self,
         body: &BodyState,
         target: &AnchorTarget,
     ) -> Result<SpringOutput, ForceError> {
+        self.evaluate_at(body, &self.config.attach_offset, target)
+    }
+
+    /// As [`SpringDamper::evaluate`] with the attachment point `offset` (body coordinates) given per call, e.g. drawn
+    /// by a [`crate::PointSampler`] at each episode.
+    pub fn evaluate_at(
+        &self,
+        body: &BodyState,
+        offset: &Vector3<f64>,
+        target: &AnchorTarget,
+    ) -> Result<SpringOutput, ForceError> {
         body.validate()?;
         target.validate()?;
+        crate::error::finite3("attach_offset", offset)?;
         let c = &self.config;
-        let point = body.point(&c.attach_offset);
+        let point = body.point(offset);
         if !target.active {
             return Ok(SpringOutput::zero(point));
         }
         // Stiffness and damping terms, per world axis.
-        let velocity = body.point_velocity(&c.attach_offset);
+        let velocity = body.point_velocity(offset);
         let spring = c.stiffness.component_mul(&(target.position - point));
         let damper = c.damping.component_mul(&(target.velocity - velocity));
         let (spring, damper) = cap_parts(spring, damper, c.max_force);
@@ -194,16 +206,27 @@ impl Rope {
         &self.config
     }
 
-    /// Force of the rope tied between `anchor` and the attachment point on `body`.
+    /// Force of the rope tied between `anchor` and the configured attachment point on `body`.
     pub fn evaluate(
         &self,
         body: &BodyState,
         anchor: &AnchorTarget,
     ) -> Result<RopeOutput, ForceError> {
+        self.evaluate_at(body, &self.config.attach_offset, anchor)
+    }
+
+    /// As [`Rope::evaluate`] with the attachment point `offset` (body coordinates) given per call.
+    pub fn evaluate_at(
+        &self,
+        body: &BodyState,
+        offset: &Vector3<f64>,
+        anchor: &AnchorTarget,
+    ) -> Result<RopeOutput, ForceError> {
         body.validate()?;
         anchor.validate()?;
+        crate::error::finite3("attach_offset", offset)?;
         let c = &self.config;
-        let point = body.point(&c.attach_offset);
+        let point = body.point(offset);
         let d = anchor.position - point;
         let length = d.norm();
         let stretch = length - c.rest_length;
@@ -219,7 +242,7 @@ impl Rope {
         }
         // Taut: spring plus damping on the rate of lengthening, clipped at zero (a rope cannot push).
         let u = d / length;
-        let rate = u.dot(&(anchor.velocity - body.point_velocity(&c.attach_offset)));
+        let rate = u.dot(&(anchor.velocity - body.point_velocity(offset)));
         let mut tension = (c.stiffness * stretch + c.damping * rate).max(0.0);
         if let Some(m) = c.max_tension {
             tension = tension.min(m);
@@ -280,6 +303,44 @@ mod tests {
             .unwrap();
         assert!((out.wrench.force - Vector3::new(0.0, -1.0, 0.0)).norm() < 1e-12);
         assert!((out.wrench.point - Vector3::new(0.1, 0.0, 0.0)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn per_call_offset_matches_configured_offset() {
+        let offset = Vector3::new(0.05, -0.1, 0.2);
+        let body = BodyState {
+            angular_velocity: Vector3::new(0.3, -1.0, 2.0),
+            linear_velocity: Vector3::new(0.1, 0.2, -0.3),
+            ..Default::default()
+        };
+        let target = AnchorTarget::fixed(Vector3::new(0.0, 0.0, 1.5));
+        let configured = SpringDamper::new(SpringDamperConfig {
+            attach_offset: offset,
+            ..Default::default()
+        })
+        .unwrap();
+        let plain = SpringDamper::new(SpringDamperConfig::default()).unwrap();
+        assert_eq!(
+            configured.evaluate(&body, &target).unwrap(),
+            plain.evaluate_at(&body, &offset, &target).unwrap()
+        );
+        let rope_cfg = RopeConfig {
+            attach_offset: offset,
+            ..Default::default()
+        };
+        assert_eq!(
+            Rope::new(rope_cfg)
+                .unwrap()
+                .evaluate(&body, &target)
+                .unwrap(),
+            Rope::new(RopeConfig::default())
+                .unwrap()
+                .evaluate_at(&body, &offset, &target)
+                .unwrap()
+        );
+        assert!(plain
+            .evaluate_at(&body, &Vector3::new(f64::NAN, 0.0, 0.0), &target)
+            .is_err());
     }
 
     #[test]
