@@ -1,18 +1,26 @@
 //! Evaluation allocates nothing: checked with a counting global allocator (this test binary only).
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 use hafo_rewards::{AirTimeTracker, RewardConfig, RewardModel, RewardOutput, RewardSnapshot};
 
-/// Counts every allocation made through it, then defers to the system allocator.
+/// Counts the allocations made by the current thread, then defers to the system allocator. Per-thread, so the test
+/// harness's own threads cannot disturb the count.
 struct Counting;
 
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+/// Allocations made so far by this thread.
+fn allocations() -> usize {
+    ALLOCATIONS.with(Cell::get)
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
@@ -43,7 +51,7 @@ fn batched_evaluation_and_air_time_allocate_nothing() {
     let forces = [[0.0, 0.0, 0.0], [0.0, 0.0, 300.0]];
 
     // Measured: 10 control steps of air-time updates and batched evaluation, both entry points.
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = allocations();
     for _ in 0..10 {
         for t in &mut trackers {
             t.update(&forces, 0.02).unwrap();
@@ -55,7 +63,7 @@ fn batched_evaluation_and_air_time_allocate_nothing() {
         let single = model.evaluate(&snaps[0].as_inputs()).unwrap();
         assert!(single.lower.is_finite());
     }
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    let after = allocations();
     assert_eq!(
         after - before,
         0,
