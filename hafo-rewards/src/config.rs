@@ -10,6 +10,7 @@ use crate::term::{RewardGroup, RewardTerm, SpringGate};
 
 /// Weight, agent group and spring gate of one term. The term contributes `weight · dt · value` to its group's total.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct TermConfig {
     /// Weight (the paper's "Weight" column). Multiplied by the control dt at evaluation, as legged_gym does.
     pub weight: f64,
@@ -85,7 +86,7 @@ pub enum StandStillJoints {
 
 /// Shape parameters of the terms (kernel widths, soft limits, thresholds).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct TermParams {
     /// σ of the three velocity-tracking kernels exp(−e²/σ) (Table B.2: 0.25, legged_gym's tracking_sigma).
     pub velocity_tracking_sigma: f64,
@@ -131,7 +132,8 @@ impl Default for TermParams {
     }
 }
 
-/// The full reward configuration. Missing fields in a serialised config take their defaults.
+/// The full reward configuration. Missing fields in a serialised config take their defaults; unknown fields (a
+/// misspelt term name) are an error rather than silently ignored.
 ///
 /// ```
 /// use hafo_rewards::{RewardConfig, RewardTerm};
@@ -143,7 +145,7 @@ impl Default for TermParams {
 /// assert_eq!(cfg.term(RewardTerm::Orientation).weight, -4.0); // default kept
 /// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct RewardConfig {
     /// The spring counts as active when ‖F_spring‖ > this, inactive when ‖F_spring‖ ≤ this. Default 0.0: Table B.2's
     /// "= 0" is taken as exactly zero, so any pull at all switches the gated terms.
@@ -494,6 +496,18 @@ mod tests {
         let s = serde_json::to_string(&c).unwrap();
         let back: RewardConfig = serde_json::from_str(&s).unwrap();
         assert_eq!(c, back);
+    }
+
+    #[test]
+    fn misspelt_fields_are_rejected() {
+        let err = serde_json::from_str::<RewardConfig>(
+            r#"{ "termnation": { "weight": 1.0, "group": "lower", "gate": "always" } }"#,
+        )
+        .unwrap_err();
+        assert!(err.to_string().contains("termnation"));
+        assert!(serde_json::from_str::<RewardConfig>(r#"{ "params": { "sigma": 0.3 } }"#).is_err());
+        // A term config must name all three fields.
+        assert!(serde_json::from_str::<RewardConfig>(r#"{ "alive": { "weight": 1.0 } }"#).is_err());
     }
 
     #[test]
