@@ -505,7 +505,7 @@ impl Payload {
         body: &BodyState,
         acceleration: Option<Vector3<f64>>,
     ) -> Result<Wrench, ForceError> {
-        crate::error::finite("payload.mass", mass)?;
+        config_at_least("payload.mass", mass, 0.0)?;
         body.validate()?;
         let mut force = self.config.gravity * mass;
         if let (Some(a), true) = (acceleration, self.config.inertial) {

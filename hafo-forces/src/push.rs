@@ -262,9 +262,11 @@ impl Thrust {
         }
     }
 
-    /// The wrench at time `t` (zero force, at the same point, when off).
+    /// The wrench at time `t` (zero force, at the same point, when off). The thrust's own fields are validated too,
+    /// since they are public.
     pub fn wrench(&self, t: f64, body: &BodyState) -> Result<Wrench, ForceError> {
         finite("t", t)?;
+        self.validate()?;
         body.validate()?;
         let point = body.point(&self.offset);
         if !self.is_on(t) {
@@ -594,6 +596,11 @@ mod tests {
         assert!((on.force - Vector3::new(0.0, 250.0, 0.0)).norm() < 1e-9);
         assert_eq!(on.point, Vector3::new(0.0, 0.0, 0.1));
         assert_eq!(t.wrench(1.2, &body).unwrap().force, Vector3::zeros());
+        let nan = Thrust {
+            magnitude: f64::NAN,
+            ..t
+        };
+        assert!(nan.wrench(1.1, &body).is_err());
         let world = Thrust {
             frame: ThrustFrame::World,
             profile: ThrustProfile::Constant,

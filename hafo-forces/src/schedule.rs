@@ -185,8 +185,11 @@ impl AnchorSchedule {
     }
 
     /// `x_des(t)`, `ẋ_des(t)` and the engaged flag at time `t` (s).
+    /// The phases are validated on every call (their fields are public), so a hand-built schedule with a NaN gives an
+    /// error, not a NaN target.
     pub fn at(&self, t: f64) -> Result<AnchorTarget, ForceError> {
         let t = finite("t", t)?.max(0.0);
+        self.validate()?;
         let mut origin = self.start;
         let mut t0 = 0.0;
         let mut active = true;
@@ -376,6 +379,10 @@ mod tests {
             protocol().at(f64::NAN),
             Err(ForceError::NonFinite { quantity: "t", .. })
         ));
+        // A hand-built schedule with a NaN displacement is caught at evaluation.
+        let mut hand_built = protocol();
+        hand_built.phases[1] = Phase::lift(f64::NAN, 1.0);
+        assert!(hand_built.at(0.5).is_err());
         let bad = AnchorSchedule::new(Vector3::zeros(), vec![Phase::Hold { duration: -1.0 }]);
         assert!(matches!(bad, Err(ForceError::InvalidConfig { .. })));
     }
