@@ -55,11 +55,32 @@ impl Default for CurriculumConfig {
     }
 }
 
-/// Levels for a batch of environments.
+/// Levels for a batch of environments. Serialisable (to checkpoint training); deserialisation re-validates the
+/// configuration and every level.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "CurriculumState")]
 pub struct ForceCurriculum {
     config: CurriculumConfig,
     levels: Vec<f64>,
+}
+
+/// Unchecked serialised form of a [`ForceCurriculum`].
+#[derive(Deserialize)]
+struct CurriculumState {
+    config: CurriculumConfig,
+    levels: Vec<f64>,
+}
+
+impl TryFrom<CurriculumState> for ForceCurriculum {
+    type Error = ForceError;
+    fn try_from(state: CurriculumState) -> Result<Self, ForceError> {
+        let mut c = ForceCurriculum::new(state.config, 0)?;
+        for &l in &state.levels {
+            config_probability("curriculum.levels", l)?;
+        }
+        c.levels = state.levels;
+        Ok(c)
+    }
 }
 
 impl ForceCurriculum {
@@ -219,6 +240,9 @@ mod tests {
         assert!(c.on_episode_end(0, f64::NAN).is_err());
         // A bad batch changes nothing.
         assert!(c.on_episodes_end(&[0, 5], &[1.0, 1.0]).is_err());
+        // A checkpoint with an out-of-range level is rejected.
+        let json = serde_json::to_string(&c).unwrap().replace("0.5", "1.5");
+        assert!(serde_json::from_str::<ForceCurriculum>(&json).is_err());
         c.set_level(0, 7.0).unwrap();
         assert_eq!(c.level(0).unwrap(), 1.0);
         assert!(ForceCurriculum::new(

@@ -95,7 +95,27 @@ pub struct ArmLimits<'a> {
     pub effort: &'a [f64],
 }
 
-impl ArmLimits<'_> {
+impl<'a> ArmLimits<'a> {
+    /// Limits from a row-major 3·n slice (`J[k][j]` at `k·n + j`).
+    #[must_use]
+    pub fn row_major(jacobian: &'a [f64], effort: &'a [f64]) -> Self {
+        Self {
+            jacobian,
+            layout: JacobianLayout::RowMajor,
+            effort,
+        }
+    }
+
+    /// Limits from a nalgebra 3×n matrix (column-major storage, borrowed without copying).
+    #[must_use]
+    pub fn from_matrix(jacobian: &'a nalgebra::Matrix3xX<f64>, effort: &'a [f64]) -> Self {
+        Self {
+            jacobian: jacobian.as_slice(),
+            layout: JacobianLayout::ColumnMajor,
+            effort,
+        }
+    }
+
     /// Per-axis bounds `max_k = min_j s·τ_j / (|J_kj| + ε)`, `min_k = −max_k` (FALCON, with its zero torque estimate;
     /// `s` = `torque_scale`, ε = `regularisation`).
     pub fn bounds(&self, torque_scale: f64, regularisation: f64) -> Result<AxisBounds, ForceError> {
@@ -580,6 +600,21 @@ mod tests {
             effort: &[10.0, 20.0],
         };
         assert_eq!(arm_c.bounds(0.9, 0.01).unwrap(), b);
+        // And so does a nalgebra matrix and the row-major constructor.
+        let m = nalgebra::Matrix3xX::from_row_slice(&jac);
+        let effort = [10.0, 20.0];
+        assert_eq!(
+            ArmLimits::from_matrix(&m, &effort)
+                .bounds(0.9, 0.01)
+                .unwrap(),
+            b
+        );
+        assert_eq!(
+            ArmLimits::row_major(&jac, &effort)
+                .bounds(0.9, 0.01)
+                .unwrap(),
+            b
+        );
         // Intersected with FALCON's static bounds: x ±17.65, y ±40, z −50…5.
         let e = AxisBounds::default().intersect(&b);
         assert_eq!(e.max, Vector3::new(9.0 / 0.51, 40.0, 5.0));
