@@ -1,0 +1,181 @@
+//! The environment interface: a batch of `num_envs` environments stepped together.
+//!
+//! Observations come in named groups (for example `actor` and `critic`, the latter with
+//! privileged terms); each agent reads one group for its actor and one for its critic (groups may
+//! be shared between agents, as HAFO's two actors share one observation). The joint action is
+//! `[num_envs][num_actions]`, and each agent owns a contiguous slice of it. Rewards are per agent;
+//! dones are shared; time-outs are flagged separately so that the trainer can bootstrap them.
+//! All buffers are flat `f32`/`bool` slices that the environment overwrites in place.
+
+use serde::{Deserialize, Serialize};
+
+/// One observation group.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ObsGroupSpec {
+    /// Group name (e.g. `actor`, `critic`).
+    pub name: String,
+    /// Features per environment.
+    pub dim: usize,
+    /// Optional feature names (empty, or `dim` names), written into the exported layout.
+    #[serde(default)]
+    pub feature_names: Vec<String>,
+}
+
+/// One agent: which observation groups it reads and which action slice it writes.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AgentSpec {
+    /// Agent name (e.g. `lower_body`).
+    pub name: String,
+    /// Index of the actor's observation group.
+    pub actor_obs: usize,
+    /// Index of the critic's observation group.
+    pub critic_obs: usize,
+    /// First action index of this agent in the joint action.
+    pub action_start: usize,
+    /// Number of actions of this agent.
+    pub action_dim: usize,
+}
+
+/// Static description of a [`VecEnv`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EnvSpec {
+    /// Number of parallel environments.
+    pub num_envs: usize,
+    /// Observation groups.
+    pub obs_groups: Vec<ObsGroupSpec>,
+    /// Agents; their action slices must tile `0..num_actions` without overlap.
+    pub agents: Vec<AgentSpec>,
+    /// Width of the joint action.
+    pub num_actions: usize,
+    /// Optional action names (empty, or `num_actions` names).
+    #[serde(default)]
+    pub action_names: Vec<String>,
+    /// Names of per-episode metrics the environment reports (see [`StepBuffers::metric_sums`]).
+    #[serde(default)]
+    pub episode_metrics: Vec<String>,
+}
+
+impl EnvSpec {
+    /// Checks group indices and that the agents' action slices tile the joint action.
+    pub fn validate(&self) -> Result<(), crate::PpoError> {
+        let bad = |field: &'static str, value: String, reason: &'static str| {
+            Err(crate::PpoError::InvalidConfig {
+                field,
+                value,
+                reason,
+            })
+        };
+        if self.num_envs == 0 {
+            return bad("num_envs", "0".into(), "need at least one environment");
+        }
+        if self.agents.is_empty() {
+            return bad("agents", "[]".into(), "need at least one agent");
+        }
+        let mut covered = vec![false; self.num_actions];
+        for a in &self.agents {
+            if a.actor_obs >= self.obs_groups.len() || a.critic_obs >= self.obs_groups.len() {
+                return bad(
+                    "agent obs group",
+                    format!("{a:?}"),
+                    "group index out of range",
+                );
+            }
+            if a.action_dim == 0 || a.action_start + a.action_dim > self.num_actions {
+                return bad(
+                    "agent action slice",
+                    format!("{a:?}"),
+                    "slice empty or beyond num_actions",
+                );
+            }
+            for c in &mut covered[a.action_start..a.action_start + a.action_dim] {
+                if *c {
+                    return bad(
+                        "agent action slice",
+                        format!("{a:?}"),
+                        "overlaps another agent",
+                    );
+                }
+                *c = true;
+            }
+        }
+        if covered.iter().any(|c| !c) {
+            return bad(
+                "agents",
+                format!("{:?}", self.agents),
+                "action slices do not cover the joint action",
+            );
+        }
+        Ok(())
+    }
+}
+
+/// Buffers an environment writes on reset and step (allocated once by the trainer).
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepBuffers {
+    /// Per group, `[num_envs][dim]`: the observation after the step (for environments that just
+    /// ended, the first observation of their new episode).
+    pub obs: Vec<Vec<f32>>,
+    /// Per agent, `[num_envs]`: reward of the transition.
+    pub rewards: Vec<Vec<f32>>,
+    /// `[num_envs]`: the episode ended (terminal state or time-out).
+    pub dones: Vec<bool>,
+    /// `[num_envs]`: the episode ended because of its time limit (implies `dones`).
+    pub time_outs: Vec<bool>,
+    /// Per episode metric: sum over episodes ended since the trainer last cleared it.
+    pub metric_sums: Vec<f64>,
+    /// Per episode metric: number of values added to the sum.
+    pub metric_counts: Vec<u64>,
+}
+
+impl StepBuffers {
+    /// Zeroed buffers for `spec`.
+    pub fn new(spec: &EnvSpec) -> Self {
+        let n = spec.num_envs;
+        Self {
+            obs: spec
+                .obs_groups
+                .iter()
+                .map(|g| vec![0.0; n * g.dim])
+                .collect(),
+            rewards: spec.agents.iter().map(|_| vec![0.0; n]).collect(),
+            dones: vec![false; n],
+            time_outs: vec![false; n],
+            metric_sums: vec![0.0; spec.episode_metrics.len()],
+            metric_counts: vec![0; spec.episode_metrics.len()],
+        }
+    }
+
+    /// Clears the episode-metric accumulators.
+    pub fn clear_metrics(&mut self) {
+        self.metric_sums.fill(0.0);
+        self.metric_counts.fill(0);
+    }
+}
+
+/// A batch of environments stepped together. Implement this to train on your own simulator.
+pub trait VecEnv {
+    /// The environment's error type.
+    type Error: std::error::Error + Send + Sync + 'static;
+
+    /// Static description (sizes, groups, agents).
+    fn spec(&self) -> &EnvSpec;
+
+    /// Resets every environment and writes the first observations into `out.obs`.
+    fn reset(&mut self, out: &mut StepBuffers) -> Result<(), Self::Error>;
+
+    /// Applies the joint action `[num_envs][num_actions]`, advances every environment one policy
+    /// step, resets those that ended, and writes observations, rewards, dones, time-outs and the
+    /// metrics of ended episodes into `out`.
+    fn step(&mut self, actions: &[f32], out: &mut StepBuffers) -> Result<(), Self::Error>;
+
+    /// Serialises the complete environment state (including its random generator) for exact
+    /// resume, or `None` if unsupported (resume then resets the environments).
+    fn save_state(&self) -> Option<Vec<u8>> {
+        None
+    }
+
+    /// Restores a state written by [`VecEnv::save_state`]. Returns `Ok(false)` if unsupported.
+    fn load_state(&mut self, _state: &[u8]) -> Result<bool, Self::Error> {
+        Ok(false)
+    }
+}

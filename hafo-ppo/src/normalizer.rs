@@ -1,0 +1,89 @@
+//! Empirical observation normalisation (rsl_rl's `EmpiricalNormalization`): running mean and
+//! variance over every sample seen (count-weighted merge), applied as `(x − μ) / (σ + eps)`.
+
+/// Running per-feature mean/variance.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Normalizer {
+    /// Per-feature running mean.
+    pub mean: Vec<f64>,
+    /// Per-feature running (population) variance.
+    pub var: Vec<f64>,
+    /// Samples seen.
+    pub count: u64,
+    /// Added to σ in the denominator.
+    pub eps: f64,
+}
+
+impl Normalizer {
+    /// Identity statistics for `dim` features (mean 0, variance 1).
+    pub fn new(dim: usize, eps: f64) -> Self {
+        Self {
+            mean: vec![0.0; dim],
+            var: vec![1.0; dim],
+            count: 0,
+            eps,
+        }
+    }
+
+    /// Merges the batch `x` (`[batch][dim]`) into the running statistics:
+    /// with rate `b/(n+b)`, `μ += rate·(μ_b − μ)`, `σ² += rate·(σ²_b − σ² + (μ_b − μ_old)(μ_b − μ_new))`.
+    pub fn update(&mut self, x: &[f32]) {
+        let dim = self.mean.len();
+        let batch = x.len() / dim.max(1);
+        if batch == 0 {
+            return;
+        }
+        self.count += batch as u64;
+        let rate = batch as f64 / self.count as f64;
+        for j in 0..dim {
+            // Batch mean and population variance of feature j.
+            let m = (0..batch).map(|i| x[i * dim + j] as f64).sum::<f64>() / batch as f64;
+            let v = (0..batch)
+                .map(|i| (x[i * dim + j] as f64 - m).powi(2))
+                .sum::<f64>()
+                / batch as f64;
+            let delta = m - self.mean[j];
+            self.mean[j] += rate * delta;
+            self.var[j] += rate * (v - self.var[j] + delta * (m - self.mean[j]));
+        }
+    }
+
+    /// Writes `(x − μ)/(σ + eps)` of `x` (`[batch][dim]`) into `out`.
+    pub fn apply(&self, x: &[f32], out: &mut [f32]) {
+        let dim = self.mean.len();
+        let scale: Vec<f64> = self
+            .var
+            .iter()
+            .map(|v| 1.0 / (v.sqrt() + self.eps))
+            .collect();
+        for (xr, or) in x.chunks_exact(dim).zip(out.chunks_exact_mut(dim)) {
+            for j in 0..dim {
+                or[j] = ((xr[j] as f64 - self.mean[j]) * scale[j]) as f32;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn running_stats_equal_batch_stats() {
+        let data: Vec<f32> = (0..60).map(|i| ((i * 7919) % 101) as f32 * 0.1).collect();
+        let mut a = Normalizer::new(3, 1e-2);
+        for chunk in data.chunks(9) {
+            a.update(chunk);
+        }
+        let n = 20.0;
+        for j in 0..3 {
+            let m: f64 = (0..20).map(|i| data[i * 3 + j] as f64).sum::<f64>() / n;
+            let v: f64 = (0..20)
+                .map(|i| (data[i * 3 + j] as f64 - m).powi(2))
+                .sum::<f64>()
+                / n;
+            assert!((a.mean[j] - m).abs() < 1e-9);
+            assert!((a.var[j] - v).abs() < 1e-9);
+        }
+    }
+}

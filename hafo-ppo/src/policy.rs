@@ -1,0 +1,325 @@
+//! The actor-critic interface PPO trains, and its implementation with faer MLPs.
+//!
+//! The trainer only needs network outputs and the ability to back-propagate given gradients of
+//! the loss with respect to those outputs, so any framework (an autograd library, a GPU backend)
+//! can implement [`ActorCritic`]: forward the batch, keep what backward needs, accept
+//! `dL/dμ`, `dL/dσ`, `dL/dV`, clip the gradient norm and take an optimiser step.
+
+use crate::adamw::{clip_grad_norm, AdamW, AdamWConfig};
+use crate::error::{check_len, PpoError};
+use crate::mlp::{Activation, Init, Mlp};
+use crate::rng::Rng;
+use crate::tensors::{Tensor, TensorData, TensorMap};
+use faer::Par;
+use serde::{Deserialize, Serialize};
+
+/// A diagonal-Gaussian actor with a state-independent learned std, and a value critic.
+pub trait ActorCritic: Send {
+    /// Actor input width.
+    fn actor_obs_dim(&self) -> usize;
+    /// Critic input width.
+    fn critic_obs_dim(&self) -> usize;
+    /// Action width.
+    fn action_dim(&self) -> usize;
+    /// Current per-action standard deviation σ (the parameter itself, not its log).
+    fn action_std(&self) -> &[f32];
+    /// Action means `[batch][action_dim]` for `obs` `[batch][actor_obs_dim]`; keeps what
+    /// [`ActorCritic::actor_backward`] needs.
+    fn actor_forward(
+        &mut self,
+        obs: &[f32],
+        batch: usize,
+        mean: &mut [f32],
+    ) -> Result<(), PpoError>;
+    /// Back-propagates `dL/dμ` (`[batch][action_dim]`, batch of the last actor forward) and
+    /// `dL/dσ` (`[action_dim]`) into the actor's gradients (overwriting them).
+    fn actor_backward(&mut self, d_mean: &[f32], d_std: &[f32]) -> Result<(), PpoError>;
+    /// Values `[batch]` of `obs` `[batch][critic_obs_dim]`; keeps what backward needs.
+    fn critic_forward(
+        &mut self,
+        obs: &[f32],
+        batch: usize,
+        values: &mut [f32],
+    ) -> Result<(), PpoError>;
+    /// Back-propagates `dL/dV` (`[batch]`) into the critic's gradients (overwriting them).
+    fn critic_backward(&mut self, d_values: &[f32]) -> Result<(), PpoError>;
+    /// Clips the actor's gradient norm to `max_grad_norm` and takes one optimiser step with
+    /// learning rate `lr`. Returns the norm before clipping.
+    fn step_actor(&mut self, lr: f64, max_grad_norm: f64) -> f64;
+    /// Same for the critic.
+    fn step_critic(&mut self, lr: f64, max_grad_norm: f64) -> f64;
+    /// Appends every trainable and optimiser tensor, names prefixed by `prefix`.
+    fn save_tensors(&self, prefix: &str, out: &mut Vec<Tensor>);
+    /// Restores what [`ActorCritic::save_tensors`] wrote.
+    fn load_tensors(&mut self, prefix: &str, map: &TensorMap) -> Result<(), PpoError>;
+    /// Appends the inference-only actor tensors and returns a JSON description of how to
+    /// evaluate them (the export format of `docs/ppo.md`).
+    fn export_actor(&self, prefix: &str, out: &mut Vec<Tensor>) -> serde_json::Value;
+    /// Sets the intra-network (matrix product) parallelism.
+    fn set_par(&mut self, _par: Par) {}
+}
+
+/// Network shape and initialisation of one agent.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct NetworkConfig {
+    /// Actor hidden widths.
+    pub actor_hidden: Vec<usize>,
+    /// Critic hidden widths.
+    pub critic_hidden: Vec<usize>,
+    /// Hidden activation.
+    pub activation: Activation,
+    /// Initial σ for every action of this agent (FALCON: 0.8 lower body, 0.6 upper body).
+    pub init_std: f32,
+    /// Weight initialisation of the actor.
+    pub actor_init: Init,
+    /// Weight initialisation of the critic.
+    pub critic_init: Init,
+}
+
+impl Default for NetworkConfig {
+    fn default() -> Self {
+        Self {
+            actor_hidden: vec![512, 256, 128],
+            critic_hidden: vec![512, 256, 128],
+            activation: Activation::Elu,
+            init_std: 1.0,
+            actor_init: Init::TorchDefault,
+            critic_init: Init::TorchDefault,
+        }
+    }
+}
+
+/// Our [`ActorCritic`]: two faer MLPs, a std vector, two AdamW optimisers.
+#[derive(Clone, Debug)]
+pub struct MlpActorCritic {
+    /// Actor network (obs → μ).
+    pub actor: Mlp<f32>,
+    /// Critic network (critic obs → V).
+    pub critic: Mlp<f32>,
+    /// Learned σ per action.
+    pub std: Vec<f32>,
+    /// Gradient of σ.
+    pub std_grad: Vec<f32>,
+    /// Actor optimiser over `[actor params..., std...]`.
+    pub actor_opt: AdamW<f32>,
+    /// Critic optimiser.
+    pub critic_opt: AdamW<f32>,
+}
+
+impl MlpActorCritic {
+    /// Builds the networks with `config`, drawing initial weights from `rng`.
+    pub fn new(
+        actor_obs: usize,
+        critic_obs: usize,
+        actions: usize,
+        config: &NetworkConfig,
+        adamw: AdamWConfig,
+        rng: &mut Rng,
+    ) -> Result<Self, PpoError> {
+        if !(config.init_std.is_finite() && config.init_std > 0.0) {
+            return Err(PpoError::InvalidConfig {
+                field: "init_std",
+                value: config.init_std.to_string(),
+                reason: "must be finite and positive",
+            });
+        }
+        let sizes = |input: usize, hidden: &[usize], out: usize| {
+            let mut s = vec![input];
+            s.extend_from_slice(hidden);
+            s.push(out);
+            s
+        };
+        let actor = Mlp::new(
+            &sizes(actor_obs, &config.actor_hidden, actions),
+            config.activation,
+            config.actor_init,
+            rng,
+        )?;
+        let critic = Mlp::new(
+            &sizes(critic_obs, &config.critic_hidden, 1),
+            config.activation,
+            config.critic_init,
+            rng,
+        )?;
+        let actor_opt = AdamW::new(actor.params().len() + actions, adamw);
+        let critic_opt = AdamW::new(critic.params().len(), adamw);
+        Ok(Self {
+            actor,
+            critic,
+            std: vec![config.init_std; actions],
+            std_grad: vec![0.0; actions],
+            actor_opt,
+            critic_opt,
+        })
+    }
+}
+
+fn layer_tensors(prefix: &str, mlp: &Mlp<f32>, out: &mut Vec<Tensor>) -> Vec<serde_json::Value> {
+    let mut names = Vec::new();
+    for l in 0..mlp.num_layers() {
+        let (w, b) = mlp.layer_ranges(l);
+        let (n_in, n_out) = (mlp.sizes()[l], mlp.sizes()[l + 1]);
+        let wn = format!("{prefix}.{l}.weight");
+        let bn = format!("{prefix}.{l}.bias");
+        out.push(Tensor::f32(
+            wn.clone(),
+            vec![n_out, n_in],
+            mlp.params()[w].to_vec(),
+        ));
+        out.push(Tensor::f32(
+            bn.clone(),
+            vec![n_out],
+            mlp.params()[b].to_vec(),
+        ));
+        names.push(serde_json::json!({"weight": wn, "bias": bn}));
+    }
+    names
+}
+
+fn load_layers(prefix: &str, mlp: &mut Mlp<f32>, map: &TensorMap) -> Result<(), PpoError> {
+    for l in 0..mlp.num_layers() {
+        let (w, b) = mlp.layer_ranges(l);
+        let wv = map.f32(&format!("{prefix}.{l}.weight"), w.len())?.to_vec();
+        let bv = map.f32(&format!("{prefix}.{l}.bias"), b.len())?.to_vec();
+        mlp.params_mut()[w].copy_from_slice(&wv);
+        mlp.params_mut()[b].copy_from_slice(&bv);
+    }
+    Ok(())
+}
+
+fn save_adam(prefix: &str, opt: &AdamW<f32>, out: &mut Vec<Tensor>) {
+    out.push(Tensor::f32(
+        format!("{prefix}.exp_avg"),
+        vec![opt.m.len()],
+        opt.m.clone(),
+    ));
+    out.push(Tensor::f32(
+        format!("{prefix}.exp_avg_sq"),
+        vec![opt.v.len()],
+        opt.v.clone(),
+    ));
+    out.push(Tensor {
+        name: format!("{prefix}.step"),
+        shape: vec![],
+        data: TensorData::I64(vec![opt.step as i64]),
+    });
+}
+
+fn load_adam(prefix: &str, opt: &mut AdamW<f32>, map: &TensorMap) -> Result<(), PpoError> {
+    let n = opt.m.len();
+    opt.m
+        .copy_from_slice(map.f32(&format!("{prefix}.exp_avg"), n)?);
+    opt.v
+        .copy_from_slice(map.f32(&format!("{prefix}.exp_avg_sq"), n)?);
+    let step = map.i64(&format!("{prefix}.step"))?;
+    opt.step = step.first().copied().unwrap_or(0).max(0) as u64;
+    Ok(())
+}
+
+impl ActorCritic for MlpActorCritic {
+    fn actor_obs_dim(&self) -> usize {
+        self.actor.input_dim()
+    }
+    fn critic_obs_dim(&self) -> usize {
+        self.critic.input_dim()
+    }
+    fn action_dim(&self) -> usize {
+        self.std.len()
+    }
+    fn action_std(&self) -> &[f32] {
+        &self.std
+    }
+    fn actor_forward(
+        &mut self,
+        obs: &[f32],
+        batch: usize,
+        mean: &mut [f32],
+    ) -> Result<(), PpoError> {
+        check_len("actor mean buffer", batch * self.std.len(), mean.len())?;
+        mean.copy_from_slice(self.actor.forward(obs, batch)?);
+        Ok(())
+    }
+    fn actor_backward(&mut self, d_mean: &[f32], d_std: &[f32]) -> Result<(), PpoError> {
+        check_len("std gradient", self.std.len(), d_std.len())?;
+        self.std_grad.copy_from_slice(d_std);
+        self.actor.backward(d_mean)
+    }
+    fn critic_forward(
+        &mut self,
+        obs: &[f32],
+        batch: usize,
+        values: &mut [f32],
+    ) -> Result<(), PpoError> {
+        check_len("value buffer", batch, values.len())?;
+        values.copy_from_slice(self.critic.forward(obs, batch)?);
+        Ok(())
+    }
+    fn critic_backward(&mut self, d_values: &[f32]) -> Result<(), PpoError> {
+        self.critic.backward(d_values)
+    }
+    fn step_actor(&mut self, lr: f64, max_grad_norm: f64) -> f64 {
+        let (params, grads) = self.actor.params_and_grads_mut();
+        let norm = clip_grad_norm(&mut [&mut *grads, &mut self.std_grad], max_grad_norm);
+        self.actor_opt.begin_step();
+        let n = params.len();
+        self.actor_opt.update(0, params, grads, lr);
+        self.actor_opt.update(n, &mut self.std, &self.std_grad, lr);
+        norm
+    }
+    fn step_critic(&mut self, lr: f64, max_grad_norm: f64) -> f64 {
+        let (params, grads) = self.critic.params_and_grads_mut();
+        let norm = clip_grad_norm(&mut [&mut *grads], max_grad_norm);
+        self.critic_opt.begin_step();
+        self.critic_opt.update(0, params, grads, lr);
+        norm
+    }
+    fn save_tensors(&self, prefix: &str, out: &mut Vec<Tensor>) {
+        layer_tensors(&format!("{prefix}.actor"), &self.actor, out);
+        out.push(Tensor::f32(
+            format!("{prefix}.std"),
+            vec![self.std.len()],
+            self.std.clone(),
+        ));
+        layer_tensors(&format!("{prefix}.critic"), &self.critic, out);
+        save_adam(&format!("{prefix}.actor_optimizer"), &self.actor_opt, out);
+        save_adam(&format!("{prefix}.critic_optimizer"), &self.critic_opt, out);
+    }
+    fn load_tensors(&mut self, prefix: &str, map: &TensorMap) -> Result<(), PpoError> {
+        load_layers(&format!("{prefix}.actor"), &mut self.actor, map)?;
+        let n = self.std.len();
+        self.std
+            .copy_from_slice(map.f32(&format!("{prefix}.std"), n)?);
+        load_layers(&format!("{prefix}.critic"), &mut self.critic, map)?;
+        load_adam(
+            &format!("{prefix}.actor_optimizer"),
+            &mut self.actor_opt,
+            map,
+        )?;
+        load_adam(
+            &format!("{prefix}.critic_optimizer"),
+            &mut self.critic_opt,
+            map,
+        )
+    }
+    fn export_actor(&self, prefix: &str, out: &mut Vec<Tensor>) -> serde_json::Value {
+        let layers = layer_tensors(&format!("{prefix}.actor"), &self.actor, out);
+        out.push(Tensor::f32(
+            format!("{prefix}.std"),
+            vec![self.std.len()],
+            self.std.clone(),
+        ));
+        serde_json::json!({
+            "type": "mlp",
+            "sizes": self.actor.sizes(),
+            "activation": self.actor.activation(),
+            "output_activation": "identity",
+            "layers": layers,
+            "std": format!("{prefix}.std"),
+        })
+    }
+    fn set_par(&mut self, par: Par) {
+        self.actor.set_par(par);
+        self.critic.set_par(par);
+    }
+}

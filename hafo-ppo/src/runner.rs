@@ -1,0 +1,639 @@
+//! The training loop: rollouts, updates, logging, checkpoints, resume and policy export.
+
+use crate::env::{StepBuffers, VecEnv};
+use crate::error::PpoError;
+use crate::ppo::{AgentUpdateStats, MultiAgentPpo, TrainConfig};
+use crate::rng::{Rng, RngState};
+use crate::tensors::{
+    read_safetensors, write_atomic, write_safetensors, Tensor, TensorData, TensorMap,
+};
+use serde::{Deserialize, Serialize};
+use std::collections::{BTreeMap, VecDeque};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Runner settings (everything besides the learning algorithm).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct RunnerConfig {
+    /// Seed of the trainer's random generator (weights, noise, permutations).
+    pub seed: u64,
+    /// Directory for `metrics.csv`, checkpoints and exports (`None`: nothing written).
+    pub log_dir: Option<PathBuf>,
+    /// Write `checkpoint_<iteration>.safetensors` every this many iterations (0: only at the end).
+    pub save_interval: usize,
+    /// Print a progress line every this many iterations (0: silent).
+    pub print_interval: usize,
+    /// Episodes kept for the running mean return and length (rsl_rl keeps 100).
+    pub episode_window: usize,
+}
+
+impl Default for RunnerConfig {
+    fn default() -> Self {
+        Self {
+            seed: 1,
+            log_dir: None,
+            save_interval: 100,
+            print_interval: 1,
+            episode_window: 100,
+        }
+    }
+}
+
+/// Per-agent part of [`IterationMetrics`].
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct AgentMetrics {
+    /// Mean undiscounted episode return over the episode window.
+    pub mean_episode_return: f64,
+    /// Mean per-step reward of this iteration's rollout.
+    pub mean_step_reward: f64,
+    /// Update statistics.
+    pub update: AgentUpdateStats,
+}
+
+/// What one iteration logs (one CSV row).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct IterationMetrics {
+    /// Iteration index (0-based).
+    pub iteration: usize,
+    /// Environment steps so far (all environments).
+    pub total_steps: u64,
+    /// Mean episode length over the episode window.
+    pub mean_episode_length: f64,
+    /// Episodes completed during this iteration.
+    pub episodes: u64,
+    /// Per agent.
+    pub agents: Vec<AgentMetrics>,
+    /// Mean of each environment episode metric over the episodes ended this iteration (NaN if none).
+    pub env_metrics: Vec<f64>,
+    /// Seconds spent collecting the rollout.
+    pub collection_time: f64,
+    /// Seconds spent in the update.
+    pub learning_time: f64,
+    /// Environment steps per second over the iteration.
+    pub steps_per_second: f64,
+}
+
+impl IterationMetrics {
+    /// The same numbers without the wall-clock fields (for determinism comparisons).
+    pub fn without_timing(&self) -> Self {
+        Self {
+            collection_time: 0.0,
+            learning_time: 0.0,
+            steps_per_second: 0.0,
+            ..self.clone()
+        }
+    }
+}
+
+/// Environment-independent runner state carried across iterations (checkpointed).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+struct EpisodeTracker {
+    returns: Vec<Vec<f64>>,
+    lengths: Vec<u64>,
+    window_returns: Vec<VecDeque<f64>>,
+    window_lengths: VecDeque<u64>,
+}
+
+/// Trains the agents of a [`VecEnv`] with [`MultiAgentPpo`].
+pub struct Runner<E: VecEnv> {
+    /// The environment batch.
+    pub env: E,
+    /// The learners.
+    pub ppo: MultiAgentPpo,
+    /// Trainer configuration (kept for checkpoints).
+    pub train_config: TrainConfig,
+    /// Runner configuration.
+    pub config: RunnerConfig,
+    rng: Rng,
+    iteration: usize,
+    total_steps: u64,
+    buffers: StepBuffers,
+    actions: Vec<f32>,
+    tracker: EpisodeTracker,
+    csv: Option<std::fs::File>,
+}
+
+fn env_err<E: std::error::Error + Send + Sync + 'static>(e: E) -> PpoError {
+    PpoError::Env(Box::new(e))
+}
+
+impl<E: VecEnv> Runner<E> {
+    /// Builds the learners for `env` and resets it.
+    pub fn new(
+        mut env: E,
+        train_config: TrainConfig,
+        config: RunnerConfig,
+    ) -> Result<Self, PpoError> {
+        let spec = env.spec().clone();
+        let mut rng = Rng::new(config.seed);
+        let ppo = MultiAgentPpo::new(&spec, &train_config, &mut rng)?;
+        let mut buffers = StepBuffers::new(&spec);
+        env.reset(&mut buffers).map_err(env_err)?;
+        let n = spec.num_envs;
+        Ok(Self {
+            env,
+            ppo,
+            train_config,
+            config,
+            rng,
+            iteration: 0,
+            total_steps: 0,
+            buffers,
+            actions: vec![0.0; n * spec.num_actions],
+            tracker: EpisodeTracker {
+                returns: vec![vec![0.0; n]; spec.agents.len()],
+                lengths: vec![0; n],
+                window_returns: vec![VecDeque::new(); spec.agents.len()],
+                window_lengths: VecDeque::new(),
+            },
+            csv: None,
+        })
+    }
+
+    /// Iterations completed so far.
+    pub fn iteration(&self) -> usize {
+        self.iteration
+    }
+
+    /// One iteration: rollout of `num_steps_per_env` steps, returns, update.
+    pub fn iterate(&mut self) -> Result<IterationMetrics, PpoError> {
+        let spec = self.ppo.spec.clone();
+        let (n, steps) = (spec.num_envs, self.ppo.config.num_steps_per_env);
+        let start = Instant::now();
+        self.buffers.clear_metrics();
+        let mut reward_sums = vec![0.0f64; spec.agents.len()];
+        let mut episodes = 0u64;
+        // Rollout.
+        for _ in 0..steps {
+            self.ppo
+                .act(&self.buffers.obs, &mut self.actions, &mut self.rng)?;
+            self.env
+                .step(&self.actions, &mut self.buffers)
+                .map_err(env_err)?;
+            self.ppo.process_env_step(&self.buffers)?;
+            // Episode bookkeeping for the logged returns and lengths.
+            let t = &mut self.tracker;
+            for (k, rewards) in self.buffers.rewards.iter().enumerate() {
+                for (ret, &r) in t.returns[k].iter_mut().zip(rewards) {
+                    *ret += r as f64;
+                    reward_sums[k] += r as f64;
+                }
+            }
+            for e in 0..n {
+                t.lengths[e] += 1;
+                if self.buffers.dones[e] {
+                    episodes += 1;
+                    for k in 0..spec.agents.len() {
+                        t.window_returns[k].push_back(t.returns[k][e]);
+                        if t.window_returns[k].len() > self.config.episode_window {
+                            t.window_returns[k].pop_front();
+                        }
+                        t.returns[k][e] = 0.0;
+                    }
+                    t.window_lengths.push_back(t.lengths[e]);
+                    if t.window_lengths.len() > self.config.episode_window {
+                        t.window_lengths.pop_front();
+                    }
+                    t.lengths[e] = 0;
+                }
+            }
+        }
+        self.ppo.compute_returns(&self.buffers.obs)?;
+        let collection_time = start.elapsed().as_secs_f64();
+        // Update.
+        let learn_start = Instant::now();
+        let stats = self.ppo.update(&mut self.rng)?;
+        let learning_time = learn_start.elapsed().as_secs_f64();
+        self.total_steps += (n * steps) as u64;
+        let mean = |v: &VecDeque<f64>| {
+            if v.is_empty() {
+                f64::NAN
+            } else {
+                v.iter().sum::<f64>() / v.len() as f64
+            }
+        };
+        let t = &self.tracker;
+        let metrics = IterationMetrics {
+            iteration: self.iteration,
+            total_steps: self.total_steps,
+            mean_episode_length: if t.window_lengths.is_empty() {
+                f64::NAN
+            } else {
+                t.window_lengths.iter().sum::<u64>() as f64 / t.window_lengths.len() as f64
+            },
+            episodes,
+            agents: stats
+                .into_iter()
+                .enumerate()
+                .map(|(k, update)| AgentMetrics {
+                    mean_episode_return: mean(&t.window_returns[k]),
+                    mean_step_reward: reward_sums[k] / (n * steps) as f64,
+                    update,
+                })
+                .collect(),
+            env_metrics: self
+                .buffers
+                .metric_sums
+                .iter()
+                .zip(&self.buffers.metric_counts)
+                .map(|(&s, &c)| if c == 0 { f64::NAN } else { s / c as f64 })
+                .collect(),
+            collection_time,
+            learning_time,
+            steps_per_second: (n * steps) as f64 / (collection_time + learning_time).max(1e-12),
+        };
+        self.iteration += 1;
+        Ok(metrics)
+    }
+
+    /// Runs `iterations` more iterations with logging and checkpoints; returns every row.
+    pub fn learn(&mut self, iterations: usize) -> Result<Vec<IterationMetrics>, PpoError> {
+        let end = self.iteration + iterations;
+        let mut rows = Vec::with_capacity(iterations);
+        while self.iteration < end {
+            let m = self.iterate()?;
+            self.log(&m, end)?;
+            let it = self.iteration;
+            if let Some(dir) = self.config.log_dir.clone() {
+                if self.config.save_interval > 0
+                    && it.is_multiple_of(self.config.save_interval)
+                    && it != end
+                {
+                    self.save_checkpoint(&dir.join(format!("checkpoint_{it}.safetensors")))?;
+                }
+            }
+            rows.push(m);
+        }
+        if let Some(dir) = self.config.log_dir.clone() {
+            self.save_checkpoint(&dir.join(format!("checkpoint_{}.safetensors", self.iteration)))?;
+            self.export_policy(&dir.join("policy.safetensors"), &dir.join("policy.json"))?;
+        }
+        Ok(rows)
+    }
+
+    /// CSV column names.
+    pub fn csv_header(&self) -> String {
+        let mut cols: Vec<String> = [
+            "iteration",
+            "total_steps",
+            "mean_episode_length",
+            "episodes",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        for a in &self.ppo.spec.agents {
+            for f in AGENT_FIELDS {
+                cols.push(format!("{}/{f}", a.name));
+            }
+        }
+        for m in &self.ppo.spec.episode_metrics {
+            cols.push(format!("env/{m}"));
+        }
+        cols.extend(
+            ["collection_time", "learning_time", "steps_per_second"]
+                .iter()
+                .map(|s| s.to_string()),
+        );
+        cols.join(",")
+    }
+
+    fn log(&mut self, m: &IterationMetrics, end: usize) -> Result<(), PpoError> {
+        // Progress line.
+        if self.config.print_interval > 0
+            && (m.iteration.is_multiple_of(self.config.print_interval) || m.iteration + 1 == end)
+        {
+            let mut line = format!(
+                "[{:>5}/{end}] steps {:>10} len {:>7.1}",
+                m.iteration + 1,
+                m.total_steps,
+                m.mean_episode_length
+            );
+            for (a, am) in self.ppo.spec.agents.iter().zip(&m.agents) {
+                line += &format!(
+                    " | {} ret {:.3} vloss {:.4} surr {:.4} kl {:.4} lr {:.1e} std {:.3}",
+                    a.name,
+                    am.mean_episode_return,
+                    am.update.value_loss,
+                    am.update.surrogate_loss,
+                    am.update.kl,
+                    am.update.learning_rate,
+                    am.update.mean_std
+                );
+            }
+            line += &format!(
+                " | {:.0} steps/s (collect {:.2}s learn {:.2}s)",
+                m.steps_per_second, m.collection_time, m.learning_time
+            );
+            println!("{line}");
+        }
+        // CSV row.
+        let Some(dir) = self.config.log_dir.clone() else {
+            return Ok(());
+        };
+        if self.csv.is_none() {
+            let path = dir.join("metrics.csv");
+            std::fs::create_dir_all(&dir).map_err(|e| PpoError::io(&dir, e))?;
+            let fresh = !path.exists();
+            let mut f = std::fs::OpenOptions::new()
+                .create(true)
+                .append(true)
+                .open(&path)
+                .map_err(|e| PpoError::io(&path, e))?;
+            if fresh {
+                writeln!(f, "{}", self.csv_header()).map_err(|e| PpoError::io(&path, e))?;
+            }
+            self.csv = Some(f);
+        }
+        let mut row = vec![
+            m.iteration.to_string(),
+            m.total_steps.to_string(),
+            m.mean_episode_length.to_string(),
+            m.episodes.to_string(),
+        ];
+        for am in &m.agents {
+            let u = &am.update;
+            row.extend(
+                [
+                    am.mean_episode_return,
+                    am.mean_step_reward,
+                    u.value_loss,
+                    u.surrogate_loss,
+                    u.entropy,
+                    u.kl,
+                    u.clip_fraction,
+                    u.actor_grad_norm,
+                    u.critic_grad_norm,
+                    u.learning_rate,
+                    u.mean_std,
+                ]
+                .iter()
+                .map(|v| v.to_string()),
+            );
+        }
+        row.extend(m.env_metrics.iter().map(|v| v.to_string()));
+        row.extend(
+            [m.collection_time, m.learning_time, m.steps_per_second]
+                .iter()
+                .map(|v| v.to_string()),
+        );
+        if let Some(f) = &mut self.csv {
+            writeln!(f, "{}", row.join(","))
+                .map_err(|e| PpoError::io(dir.join("metrics.csv"), e))?;
+        }
+        Ok(())
+    }
+
+    /// Writes a checkpoint atomically: policies, optimisers, learning rates, normalisers, RNG,
+    /// iteration, current observations, episode bookkeeping and (if supported) the environment.
+    pub fn save_checkpoint(&self, path: &Path) -> Result<(), PpoError> {
+        let mut tensors = Vec::new();
+        self.ppo.save_tensors(&mut tensors);
+        for (g, group) in self.ppo.spec.obs_groups.iter().enumerate() {
+            let n = self.ppo.spec.num_envs;
+            tensors.push(Tensor::f32(
+                format!("runner.obs.{}", group.name),
+                vec![n, group.dim],
+                self.buffers.obs[g].clone(),
+            ));
+        }
+        if let Some(state) = self.env.save_state() {
+            tensors.push(Tensor {
+                name: "runner.env_state".into(),
+                shape: vec![state.len()],
+                data: TensorData::U8(state),
+            });
+        }
+        let mut meta = BTreeMap::new();
+        meta.insert("format".into(), "hafo-ppo checkpoint v1".into());
+        meta.insert("iteration".into(), self.iteration.to_string());
+        meta.insert("total_steps".into(), self.total_steps.to_string());
+        meta.insert(
+            "rng".into(),
+            serde_json::to_string(&self.rng.state()).map_err(json_err)?,
+        );
+        meta.insert(
+            "episodes".into(),
+            serde_json::to_string(&self.tracker).map_err(json_err)?,
+        );
+        meta.insert(
+            "train_config".into(),
+            serde_json::to_string(&self.train_config).map_err(json_err)?,
+        );
+        meta.insert(
+            "runner_config".into(),
+            serde_json::to_string(&self.config).map_err(json_err)?,
+        );
+        write_safetensors(path, &tensors, &meta)
+    }
+
+    /// Restores a checkpoint written by [`Runner::save_checkpoint`] into this runner (built with
+    /// the same configuration). Returns whether the environment state was restored too (if not,
+    /// the environments keep their current state and the run is no longer bit-identical).
+    pub fn load_checkpoint(&mut self, path: &Path) -> Result<bool, PpoError> {
+        let map = read_safetensors(path)?;
+        self.ppo.load_tensors(&map)?;
+        let bad = |reason: String| PpoError::Format {
+            path: path.display().to_string(),
+            reason,
+        };
+        let n = self.ppo.spec.num_envs;
+        for (g, group) in self.ppo.spec.obs_groups.iter().enumerate() {
+            let v = map.f32(&format!("runner.obs.{}", group.name), n * group.dim)?;
+            self.buffers.obs[g].copy_from_slice(v);
+        }
+        self.iteration = map
+            .meta("iteration")?
+            .parse()
+            .map_err(|e| bad(format!("iteration: {e}")))?;
+        self.total_steps = map
+            .meta("total_steps")?
+            .parse()
+            .map_err(|e| bad(format!("total_steps: {e}")))?;
+        let rng: RngState =
+            serde_json::from_str(map.meta("rng")?).map_err(|e| bad(format!("rng: {e}")))?;
+        self.rng = Rng::from_state(&rng).ok_or_else(|| bad("rng state malformed".into()))?;
+        self.tracker = serde_json::from_str(map.meta("episodes")?)
+            .map_err(|e| bad(format!("episodes: {e}")))?;
+        match map.tensors.get("runner.env_state") {
+            Some(_) => self
+                .env
+                .load_state(map.u8("runner.env_state")?)
+                .map_err(env_err),
+            None => Ok(false),
+        }
+    }
+
+    /// Writes the inference policy: every actor's weights and std, and normaliser statistics, as
+    /// safetensors, plus a JSON layout of observations, actions and networks (docs/ppo.md).
+    pub fn export_policy(&self, weights: &Path, layout: &Path) -> Result<(), PpoError> {
+        let (tensors, json) = export_policy_tensors(&self.ppo, weights)?;
+        write_safetensors(
+            weights,
+            &tensors,
+            &BTreeMap::from([("format".to_string(), "hafo-ppo policy v1".to_string())]),
+        )?;
+        let text = serde_json::to_string_pretty(&json).map_err(json_err)?;
+        write_atomic(layout, text.as_bytes())
+    }
+}
+
+/// Per-agent CSV columns, in order.
+pub const AGENT_FIELDS: [&str; 11] = [
+    "mean_episode_return",
+    "mean_step_reward",
+    "value_loss",
+    "surrogate_loss",
+    "entropy",
+    "kl",
+    "clip_fraction",
+    "actor_grad_norm",
+    "critic_grad_norm",
+    "learning_rate",
+    "mean_std",
+];
+
+fn json_err(e: serde_json::Error) -> PpoError {
+    PpoError::Format {
+        path: "<json>".into(),
+        reason: e.to_string(),
+    }
+}
+
+/// The tensors and JSON layout of an inference export.
+pub fn export_policy_tensors(
+    ppo: &MultiAgentPpo,
+    weights: &Path,
+) -> Result<(Vec<Tensor>, serde_json::Value), PpoError> {
+    let mut tensors = Vec::new();
+    let spec = &ppo.spec;
+    let mut agents = Vec::new();
+    for agent in &ppo.agents {
+        let net = agent.policy.export_actor(&agent.spec.name, &mut tensors);
+        agents.push(serde_json::json!({
+            "name": agent.spec.name,
+            "observation_group": spec.obs_groups[agent.spec.actor_obs].name,
+            "action_start": agent.spec.action_start,
+            "action_dim": agent.spec.action_dim,
+            "actor": net,
+        }));
+    }
+    let mut groups = Vec::new();
+    for (g, group) in spec.obs_groups.iter().enumerate() {
+        let norm = match &ppo.normalizers[g] {
+            Some(norm) => {
+                let prefix = format!("obs_norm.{}", group.name);
+                let d = norm.mean.len();
+                tensors.push(Tensor::f32(
+                    format!("{prefix}.mean"),
+                    vec![d],
+                    norm.mean.iter().map(|&x| x as f32).collect(),
+                ));
+                let scale: Vec<f32> = norm
+                    .var
+                    .iter()
+                    .map(|v| (1.0 / (v.sqrt() + norm.eps)) as f32)
+                    .collect();
+                tensors.push(Tensor::f32(format!("{prefix}.scale"), vec![d], scale));
+                serde_json::json!({"mean": format!("{prefix}.mean"), "scale": format!("{prefix}.scale"), "formula": "(x - mean) * scale"})
+            }
+            None => serde_json::Value::Null,
+        };
+        groups.push(serde_json::json!({"name": group.name, "dim": group.dim, "feature_names": group.feature_names, "normalizer": norm}));
+    }
+    let json = serde_json::json!({
+        "format": "hafo-ppo policy v1",
+        "weights": weights.file_name().map(|f| f.to_string_lossy().into_owned()),
+        "observation_groups": groups,
+        "num_actions": spec.num_actions,
+        "action_names": spec.action_names,
+        "agents": agents,
+        "action": "joint[action_start .. action_start + action_dim] = actor(normalised obs) (the Gaussian mean)",
+    });
+    Ok((tensors, json))
+}
+
+/// Loads an inference export and evaluates the joint mean action of one observation set (each
+/// group `[dim]`), independently of the training code (reference reader for the format).
+pub fn evaluate_export(
+    weights: &TensorMap,
+    layout: &serde_json::Value,
+    obs: &BTreeMap<String, Vec<f32>>,
+) -> Result<Vec<f32>, PpoError> {
+    let bad = |reason: String| PpoError::Format {
+        path: "policy.json".into(),
+        reason,
+    };
+    let num_actions = layout["num_actions"]
+        .as_u64()
+        .ok_or_else(|| bad("num_actions".into()))? as usize;
+    let mut out = vec![0.0f32; num_actions];
+    let groups = layout["observation_groups"]
+        .as_array()
+        .ok_or_else(|| bad("observation_groups".into()))?;
+    for agent in layout["agents"]
+        .as_array()
+        .ok_or_else(|| bad("agents".into()))?
+    {
+        let gname = agent["observation_group"]
+            .as_str()
+            .ok_or_else(|| bad("observation_group".into()))?;
+        let group = groups
+            .iter()
+            .find(|g| g["name"] == gname)
+            .ok_or_else(|| bad(format!("group {gname}")))?;
+        let mut x = obs
+            .get(gname)
+            .ok_or_else(|| bad(format!("no observation for {gname}")))?
+            .clone();
+        // Normalise as the layout says.
+        if let Some(norm) = group["normalizer"].as_object() {
+            let mean = weights.f32(norm["mean"].as_str().unwrap_or_default(), x.len())?;
+            let scale = weights.f32(norm["scale"].as_str().unwrap_or_default(), x.len())?;
+            for ((v, m), s) in x.iter_mut().zip(mean).zip(scale) {
+                *v = (*v - m) * s;
+            }
+        }
+        // Dense layers, ELU/tanh/relu between them, identity at the end.
+        let actor = &agent["actor"];
+        let act = actor["activation"].as_str().unwrap_or("elu").to_string();
+        let layers = actor["layers"]
+            .as_array()
+            .ok_or_else(|| bad("layers".into()))?;
+        for (l, layer) in layers.iter().enumerate() {
+            let wname = layer["weight"].as_str().unwrap_or_default();
+            let t = weights
+                .tensors
+                .get(wname)
+                .ok_or_else(|| PpoError::MissingTensor(wname.into()))?;
+            let (n_out, n_in) = (t.shape[0], t.shape[1]);
+            let w = weights.f32(wname, n_out * n_in)?;
+            let b = weights.f32(layer["bias"].as_str().unwrap_or_default(), n_out)?;
+            let mut y: Vec<f32> = (0..n_out)
+                .map(|o| b[o] + (0..n_in).map(|i| w[o * n_in + i] * x[i]).sum::<f32>())
+                .collect();
+            if l + 1 < layers.len() {
+                for v in &mut y {
+                    *v = match act.as_str() {
+                        "tanh" => v.tanh(),
+                        "relu" => v.max(0.0),
+                        "identity" => *v,
+                        _ => {
+                            if *v > 0.0 {
+                                *v
+                            } else {
+                                v.exp() - 1.0
+                            }
+                        }
+                    };
+                }
+            }
+            x = y;
+        }
+        let start = agent["action_start"].as_u64().unwrap_or(0) as usize;
+        out[start..start + x.len()].copy_from_slice(&x);
+    }
+    Ok(out)
+}
