@@ -7,7 +7,7 @@
 //! ```
 //! let g1 = hafo_robots::g1_29dof();
 //! assert_eq!((g1.model.nq, g1.model.nv), (36, 35));
-//! assert!((g1.model.total_mass() - 33.341142).abs() < 1e-9);
+//! assert!((g1.model.total_mass() - 33.34114202).abs() < 1e-9);
 //! // FALCON's action split: 15 lower-body joints, 14 upper-body joints.
 //! assert_eq!(g1.group("lower").unwrap().joints.len(), 15);
 //! assert_eq!(g1.group("upper").unwrap().joints.len(), 14);
