@@ -23,6 +23,7 @@ pub mod joint;
 mod joint_calc;
 pub mod model;
 pub mod rnea;
+pub mod sim;
 pub mod spatial;
 
 pub use aba::{aba, aba_with_external_forces};

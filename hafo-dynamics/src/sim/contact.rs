@@ -1,0 +1,566 @@
+//! The soft convex constraint model (MuJoCo-like) and its conic program.
+//!
+//! Every constraint row i has a Jacobian row `J_i`, a position residual `r_i` (signed distance, ≤ 0 when
+//! penetrating; 0 for friction rows) and a velocity `v_i = J_i v`. The solver finds the constraint forces
+//! `f` that minimise
+//!
+//! ```text
+//!   ½ fᵀ (A + R) f + fᵀ (a_free − a_ref)     subject to f ∈ K
+//! ```
+//!
+//! where `A = J M̃⁻¹ Jᵀ` is the Delassus matrix, `a_free = J M̃⁻¹ (τ − c)` the unconstrained constraint
+//! acceleration, `a_ref = −b v − k d r` the reference acceleration of a spring-damper with impedance `d`,
+//! `R = (1 − d)/d · diag(A)` the regulariser that makes the problem strictly convex (so the minimiser is
+//! unique) and K a product of friction cones (second-order or pyramidal) and non-negative orthants (joint
+//! limits). The full derivation is in `docs/contact.md`.
+
+use super::error::SimBuildError;
+
+/// Reference dynamics of a constraint: time constant and damping ratio (MuJoCo's `solref`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SolRef {
+    /// Time constant of the constraint's spring-damper (s). Clamped below at 2·dt as MuJoCo does.
+    pub timeconst: f64,
+    /// Damping ratio (1 = critical).
+    pub dampratio: f64,
+}
+
+impl Default for SolRef {
+    fn default() -> Self {
+        Self {
+            timeconst: 0.02,
+            dampratio: 1.0,
+        }
+    }
+}
+
+/// Impedance curve d(r) (MuJoCo's `solimp`): from `dmin` at zero depth to `dmax` at depth `width`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SolImp {
+    /// Impedance at zero penetration, in (0, 1).
+    pub dmin: f64,
+    /// Impedance at penetration ≥ width, in (0, 1).
+    pub dmax: f64,
+    /// Transition width (m or rad).
+    pub width: f64,
+    /// Midpoint of the sigmoid, in (0, 1).
+    pub midpoint: f64,
+    /// Power of the sigmoid, ≥ 1.
+    pub power: f64,
+}
+
+impl Default for SolImp {
+    fn default() -> Self {
+        Self {
+            dmin: 0.9,
+            dmax: 0.95,
+            width: 0.001,
+            midpoint: 0.5,
+            power: 2.0,
+        }
+    }
+}
+
+impl SolImp {
+    /// Impedance at a violation of magnitude `depth` (≥ 0), clamped to [1e-4, 0.9999].
+    #[must_use]
+    pub fn impedance(&self, depth: f64) -> f64 {
+        let x = depth.abs() / self.width;
+        let d = if x >= 1.0 || self.dmin == self.dmax {
+            self.dmax
+        } else {
+            // Piecewise power sigmoid through (midpoint, midpoint).
+            let p = self.power;
+            let m = self.midpoint;
+            let y = if x <= m {
+                x.powf(p) / m.powf(p - 1.0)
+            } else {
+                1.0 - (1.0 - x).powf(p) / (1.0 - m).powf(p - 1.0)
+            };
+            self.dmin + y * (self.dmax - self.dmin)
+        };
+        d.clamp(1e-4, 0.9999)
+    }
+}
+
+/// Friction cone representation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum ConeKind {
+    /// Second-order (elliptic) cone `μ f_n ≥ ‖f_t‖`: one 3-row block per contact.
+    #[default]
+    Elliptic,
+    /// MuJoCo's pyramid: four edge forces `p_k ≥ 0` along `n ± μ t₁`, `n ± μ t₂` per contact.
+    Pyramidal,
+}
+
+/// Parameters of the soft constraint model.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactParams {
+    /// Reference dynamics of contacts and limits.
+    pub solref: SolRef,
+    /// Impedance of contacts and limits.
+    pub solimp: SolImp,
+    /// Ratio of frictional to normal impedance (MuJoCo's `impratio`): R_t = R_n / impratio (elliptic).
+    pub impratio: f64,
+    /// Friction cone.
+    pub cone: ConeKind,
+}
+
+impl Default for ContactParams {
+    fn default() -> Self {
+        Self {
+            solref: SolRef::default(),
+            solimp: SolImp::default(),
+            impratio: 1.0,
+            cone: ConeKind::Elliptic,
+        }
+    }
+}
+
+impl ContactParams {
+    /// Checks every parameter range.
+    ///
+    /// # Errors
+    /// [`SimBuildError::BadSetting`] with the offending value.
+    pub fn validate(&self) -> Result<(), SimBuildError> {
+        let check = |ok: bool, what: &'static str, value: f64| {
+            if ok {
+                Ok(())
+            } else {
+                Err(SimBuildError::BadSetting { what, value })
+            }
+        };
+        let s = &self.solimp;
+        check(
+            self.solref.timeconst.is_finite() && self.solref.timeconst > 0.0,
+            "solref.timeconst",
+            self.solref.timeconst,
+        )?;
+        check(
+            self.solref.dampratio.is_finite() && self.solref.dampratio > 0.0,
+            "solref.dampratio",
+            self.solref.dampratio,
+        )?;
+        check(s.dmin > 0.0 && s.dmin < 1.0, "solimp.dmin", s.dmin)?;
+        check(s.dmax > 0.0 && s.dmax < 1.0, "solimp.dmax", s.dmax)?;
+        check(
+            s.width.is_finite() && s.width > 0.0,
+            "solimp.width",
+            s.width,
+        )?;
+        check(
+            s.midpoint > 0.0 && s.midpoint < 1.0,
+            "solimp.midpoint",
+            s.midpoint,
+        )?;
+        check(
+            s.power.is_finite() && s.power >= 1.0,
+            "solimp.power",
+            s.power,
+        )?;
+        check(
+            self.impratio.is_finite() && self.impratio > 0.0,
+            "impratio",
+            self.impratio,
+        )
+    }
+
+    /// Stiffness k and damping b of the reference acceleration `a_ref = −b v − k d r` at time step `dt`.
+    #[must_use]
+    pub fn stiffness_damping(&self, dt: f64) -> (f64, f64) {
+        let tc = self.solref.timeconst.max(2.0 * dt);
+        let dmax = self.solimp.dmax;
+        let k = 1.0 / (dmax * dmax * tc * tc * self.solref.dampratio * self.solref.dampratio);
+        let b = 2.0 / (dmax * tc);
+        (k, b)
+    }
+}
+
+/// One block of the cone K.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Block {
+    /// Three rows (normal, tangent 1, tangent 2) in the cone `μ f_n ≥ ‖(f_t1, f_t2)‖`.
+    Cone {
+        /// First row.
+        start: usize,
+        /// Friction coefficient.
+        mu: f64,
+    },
+    /// One row with `f ≥ 0` (pyramid edge or joint limit).
+    NonNeg {
+        /// The row.
+        start: usize,
+    },
+}
+
+impl Block {
+    /// First row of the block.
+    #[must_use]
+    pub fn start(&self) -> usize {
+        match *self {
+            Block::Cone { start, .. } | Block::NonNeg { start } => start,
+        }
+    }
+
+    /// Number of rows.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        match self {
+            Block::Cone { .. } => 3,
+            Block::NonNeg { .. } => 1,
+        }
+    }
+
+    /// Never empty (kept for API symmetry with `len`).
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+}
+
+/// The regularised conic program `min ½ fᵀ H f + fᵀ g, f ∈ K` with `H = A + R`, buffers of fixed capacity.
+#[derive(Clone, Debug)]
+pub struct ConicProgram {
+    /// Number of rows (variables) in use.
+    pub n: usize,
+    /// H = A + R, row-major `n × n` (only the first `n·n` entries are meaningful).
+    pub h: Vec<f64>,
+    /// Linear term g = a_free − a_ref (length `n`).
+    pub g: Vec<f64>,
+    /// Regulariser diagonal R (length `n`), kept for readouts and docs.
+    pub r: Vec<f64>,
+    /// Cone blocks covering rows `0..n` in order.
+    pub blocks: Vec<Block>,
+    capacity: usize,
+}
+
+impl ConicProgram {
+    /// Empty program able to hold `capacity` rows without allocating.
+    #[must_use]
+    pub fn with_capacity(capacity: usize) -> Self {
+        Self {
+            n: 0,
+            h: Vec::with_capacity(capacity * capacity),
+            g: Vec::with_capacity(capacity),
+            r: Vec::with_capacity(capacity),
+            blocks: Vec::with_capacity(capacity),
+            capacity,
+        }
+    }
+
+    /// Row capacity.
+    #[must_use]
+    pub fn capacity(&self) -> usize {
+        self.capacity
+    }
+
+    /// Sets the size to `n` rows, zeroing H, g and R, and clears the blocks. Never allocates when `n ≤ capacity`.
+    pub fn reset(&mut self, n: usize) {
+        self.n = n;
+        self.h.clear();
+        self.h.resize(n * n, 0.0);
+        self.g.clear();
+        self.g.resize(n, 0.0);
+        self.r.clear();
+        self.r.resize(n, 0.0);
+        self.blocks.clear();
+    }
+
+    /// Entry H[i, j].
+    #[inline]
+    #[must_use]
+    pub fn h_at(&self, i: usize, j: usize) -> f64 {
+        self.h[i * self.n + j]
+    }
+
+    /// Objective ½ fᵀ H f + gᵀ f.
+    #[must_use]
+    pub fn objective(&self, f: &[f64]) -> f64 {
+        let n = self.n;
+        let mut obj = 0.0;
+        for i in 0..n {
+            let row = &self.h[i * n..(i + 1) * n];
+            let hf: f64 = row.iter().zip(&f[..n]).map(|(a, b)| a * b).sum();
+            obj += f[i] * (0.5 * hf + self.g[i]);
+        }
+        obj
+    }
+
+    /// True when `f` lies in K up to `tol`.
+    #[must_use]
+    pub fn is_feasible(&self, f: &[f64], tol: f64) -> bool {
+        self.blocks.iter().all(|b| match *b {
+            Block::Cone { start, mu } => {
+                mu * f[start] + tol >= (f[start + 1].powi(2) + f[start + 2].powi(2)).sqrt()
+            }
+            Block::NonNeg { start } => f[start] >= -tol,
+        })
+    }
+}
+
+/// Settings of the projected Gauss-Seidel solver.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PgsSettings {
+    /// Largest number of sweeps over all blocks.
+    pub max_sweeps: usize,
+    /// Stop when the largest force change of a sweep is below `tol · (1 + max |f|)`.
+    pub tol: f64,
+    /// Largest number of projected-gradient iterations inside one cone block.
+    pub max_inner: usize,
+}
+
+impl Default for PgsSettings {
+    fn default() -> Self {
+        Self {
+            max_sweeps: 200,
+            tol: 1e-7,
+            max_inner: 30,
+        }
+    }
+}
+
+/// What a PGS solve did.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct PgsInfo {
+    /// Sweeps performed.
+    pub sweeps: usize,
+    /// True when the tolerance was met before the sweep cap.
+    pub converged: bool,
+    /// Last sweep's largest force change.
+    pub last_change: f64,
+}
+
+/// Euclidean projection of (n, t1, t2) onto the cone `μ n ≥ ‖t‖`.
+#[inline]
+#[must_use]
+pub fn project_cone(mu: f64, f: [f64; 3]) -> [f64; 3] {
+    let [n, t1, t2] = f;
+    let s = (t1 * t1 + t2 * t2).sqrt();
+    if mu * n >= s {
+        return f;
+    }
+    if mu * s <= -n {
+        return [0.0; 3];
+    }
+    // Closest point on the boundary ray of the (n, s) half-plane.
+    let n_new = (n + mu * s) / (1.0 + mu * mu);
+    let scale = mu * n_new / s;
+    [n_new, t1 * scale, t2 * scale]
+}
+
+/// Minimises ½ xᵀ G x + hᵀ x over the cone `μ x_n ≥ ‖x_t‖` for one 3 × 3 block (G SPD), starting from `x`.
+///
+/// The unconstrained minimiser is taken when it is feasible, zero when −h is in the polar cone, and
+/// otherwise projected-gradient iterations with step 1/‖G‖_F (monotone) refine the boundary solution.
+fn solve_cone_block(
+    g: &[[f64; 3]; 3],
+    h: [f64; 3],
+    mu: f64,
+    x: &mut [f64; 3],
+    max_inner: usize,
+    tol: f64,
+) {
+    // Zero is optimal when h lies in the dual cone {h_n ≥ μ ‖h_t‖}.
+    let ht = (h[1] * h[1] + h[2] * h[2]).sqrt();
+    if h[0] >= mu * ht {
+        *x = [0.0; 3];
+        return;
+    }
+    // Unconstrained minimiser through a 3 × 3 Cholesky factorisation.
+    if let Some(xs) = chol3_solve(g, [-h[0], -h[1], -h[2]]) {
+        let s = (xs[1] * xs[1] + xs[2] * xs[2]).sqrt();
+        if mu * xs[0] >= s {
+            *x = xs;
+            return;
+        }
+        // Start the boundary search from the better of the current point and the projected minimiser.
+        let p = project_cone(mu, xs);
+        if block_obj(g, &h, &p) < block_obj(g, &h, x) {
+            *x = p;
+        }
+    }
+    // Projected gradient with a safe step.
+    let lip = g.iter().flatten().map(|v| v * v).sum::<f64>().sqrt();
+    let step = 1.0 / lip;
+    let scale = 1.0 + x[0].abs() + x[1].abs() + x[2].abs();
+    for _ in 0..max_inner {
+        let grad = [
+            g[0][0] * x[0] + g[0][1] * x[1] + g[0][2] * x[2] + h[0],
+            g[1][0] * x[0] + g[1][1] * x[1] + g[1][2] * x[2] + h[1],
+            g[2][0] * x[0] + g[2][1] * x[1] + g[2][2] * x[2] + h[2],
+        ];
+        let y = project_cone(
+            mu,
+            [
+                x[0] - step * grad[0],
+                x[1] - step * grad[1],
+                x[2] - step * grad[2],
+            ],
+        );
+        let change = (y[0] - x[0])
+            .abs()
+            .max((y[1] - x[1]).abs())
+            .max((y[2] - x[2]).abs());
+        *x = y;
+        if change <= tol * scale {
+            break;
+        }
+    }
+}
+
+/// ½ xᵀ G x + hᵀ x for a 3 × 3 block.
+fn block_obj(g: &[[f64; 3]; 3], h: &[f64; 3], x: &[f64; 3]) -> f64 {
+    let mut o = 0.0;
+    for i in 0..3 {
+        let gx = g[i][0] * x[0] + g[i][1] * x[1] + g[i][2] * x[2];
+        o += x[i] * (0.5 * gx + h[i]);
+    }
+    o
+}
+
+/// Solves G x = b for a symmetric positive definite 3 × 3 G; None when G is not positive definite.
+fn chol3_solve(g: &[[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
+    // Factor G = L Lᵀ.
+    let l00 = g[0][0].sqrt();
+    if l00.is_nan() || l00 <= 0.0 {
+        return None;
+    }
+    let l10 = g[1][0] / l00;
+    let l20 = g[2][0] / l00;
+    let d1 = g[1][1] - l10 * l10;
+    if d1.is_nan() || d1 <= 0.0 {
+        return None;
+    }
+    let l11 = d1.sqrt();
+    let l21 = (g[2][1] - l20 * l10) / l11;
+    let d2 = g[2][2] - l20 * l20 - l21 * l21;
+    if d2.is_nan() || d2 <= 0.0 {
+        return None;
+    }
+    let l22 = d2.sqrt();
+    // Forward then backward substitution.
+    let y0 = b[0] / l00;
+    let y1 = (b[1] - l10 * y0) / l11;
+    let y2 = (b[2] - l20 * y0 - l21 * y1) / l22;
+    let x2 = y2 / l22;
+    let x1 = (y1 - l21 * x2) / l11;
+    let x0 = (y0 - l10 * x1 - l20 * x2) / l00;
+    Some([x0, x1, x2])
+}
+
+/// Block projected Gauss-Seidel on the program, warm-started from `f` (length ≥ `n`), result in `f`.
+///
+/// Each block is minimised exactly (cone blocks: see `solve_cone_block`; non-negative rows: clamp), with the
+/// other blocks held fixed, so every update lowers the objective; sweeps stop at the tolerance or the cap.
+pub fn solve_pgs(prog: &ConicProgram, f: &mut [f64], settings: &PgsSettings) -> PgsInfo {
+    let n = prog.n;
+    let mut info = PgsInfo::default();
+    if n == 0 {
+        info.converged = true;
+        return info;
+    }
+    // Start from a feasible point.
+    for b in &prog.blocks {
+        match *b {
+            Block::Cone { start, mu } => {
+                let p = project_cone(mu, [f[start], f[start + 1], f[start + 2]]);
+                f[start..start + 3].copy_from_slice(&p);
+            }
+            Block::NonNeg { start } => f[start] = f[start].max(0.0),
+        }
+    }
+    for sweep in 0..settings.max_sweeps {
+        let mut change: f64 = 0.0;
+        let mut fmax: f64 = 0.0;
+        for b in &prog.blocks {
+            match *b {
+                Block::NonNeg { start: i } => {
+                    // Exact coordinate minimisation with a clamp at zero.
+                    let row = &prog.h[i * n..(i + 1) * n];
+                    let grad: f64 =
+                        row.iter().zip(&f[..n]).map(|(a, b)| a * b).sum::<f64>() + prog.g[i];
+                    let new = (f[i] - grad / row[i]).max(0.0);
+                    change = change.max((new - f[i]).abs());
+                    f[i] = new;
+                    fmax = fmax.max(new.abs());
+                }
+                Block::Cone { start: s, mu } => {
+                    // Linear term of the block with the other blocks fixed: h = g_s + Σ_{j∉s} H_sj f_j.
+                    let mut hb = [0.0; 3];
+                    let mut gb = [[0.0; 3]; 3];
+                    for a in 0..3 {
+                        let row = &prog.h[(s + a) * n..(s + a + 1) * n];
+                        let full: f64 = row.iter().zip(&f[..n]).map(|(x, y)| x * y).sum();
+                        let own = row[s] * f[s] + row[s + 1] * f[s + 1] + row[s + 2] * f[s + 2];
+                        hb[a] = prog.g[s + a] + full - own;
+                        gb[a] = [row[s], row[s + 1], row[s + 2]];
+                    }
+                    let mut x = [f[s], f[s + 1], f[s + 2]];
+                    solve_cone_block(&gb, hb, mu, &mut x, settings.max_inner, settings.tol * 1e-2);
+                    for a in 0..3 {
+                        change = change.max((x[a] - f[s + a]).abs());
+                        fmax = fmax.max(x[a].abs());
+                    }
+                    f[s..s + 3].copy_from_slice(&x);
+                }
+            }
+        }
+        info.sweeps = sweep + 1;
+        info.last_change = change;
+        if change <= settings.tol * (1.0 + fmax) {
+            info.converged = true;
+            break;
+        }
+    }
+    info
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn impedance_curve_endpoints() {
+        let s = SolImp::default();
+        assert!((s.impedance(0.0) - 0.9).abs() < 1e-15);
+        assert!((s.impedance(0.002) - 0.95).abs() < 1e-15);
+        assert!((s.impedance(0.0005) - 0.925).abs() < 1e-12);
+        // Monotone in between.
+        let mut last = 0.0;
+        for i in 0..=100 {
+            let d = s.impedance(i as f64 * 1e-5);
+            assert!(d >= last);
+            last = d;
+        }
+    }
+
+    #[test]
+    fn cone_projection_cases() {
+        assert_eq!(project_cone(0.5, [1.0, 0.3, 0.0]), [1.0, 0.3, 0.0]);
+        assert_eq!(project_cone(0.5, [-1.0, 0.1, 0.0]), [0.0, 0.0, 0.0]);
+        let p = project_cone(1.0, [0.0, 1.0, 0.0]);
+        assert!((p[0] - 0.5).abs() < 1e-15 && (p[1] - 0.5).abs() < 1e-15);
+    }
+
+    #[test]
+    fn pgs_single_contact_sticks_and_slides() {
+        // A point mass (A = I) pressed down with a tangential push: g = a_free − a_ref.
+        let mut prog = ConicProgram::with_capacity(3);
+        prog.reset(3);
+        for i in 0..3 {
+            prog.h[i * 3 + i] = 1.1;
+        }
+        prog.blocks.push(Block::Cone { start: 0, mu: 0.5 });
+        // Push 0.3 tangentially with 1.0 normal load: sticks (0.3 < 0.5 · 1.0/1.1 · 1.1).
+        prog.g.copy_from_slice(&[-1.0, 0.3, 0.0]);
+        let mut f = [0.0; 3];
+        let info = solve_pgs(&prog, &mut f, &PgsSettings::default());
+        assert!(info.converged);
+        assert!((f[0] - 1.0 / 1.1).abs() < 1e-12 && (f[1] + 0.3 / 1.1).abs() < 1e-12);
+        // Push 2.0: slides, force on the cone boundary opposing the push.
+        prog.g.copy_from_slice(&[-1.0, 2.0, 0.0]);
+        let _ = solve_pgs(&prog, &mut f, &PgsSettings::default());
+        assert!((0.5 * f[0] + f[1]).abs() < 1e-9, "{f:?}");
+        assert!(f[1] < 0.0);
+    }
+}

@@ -1,0 +1,26 @@
+//! Contact simulation and time stepping (issue 3).
+//!
+//! Build a [`SimModel`] from a [`Model`](crate::Model), an [`Environment`] and a [`SimConfig`]; create one
+//! [`SimData`] per environment; set PD commands in `SimData::pd` and external wrenches with
+//! [`SimData::set_external_wrench`]; call [`step`]; read the state from `SimData::q`/`v` and the
+//! readouts in [`readout`]. [`Batch`] steps many environments in parallel.
+pub mod actuator;
+pub mod batch;
+pub mod clarabel_solver;
+pub mod collision;
+pub mod contact;
+pub(crate) mod core;
+pub mod error;
+pub mod readout;
+pub mod shapes;
+pub mod step;
+
+pub use actuator::PdControl;
+pub use batch::Batch;
+pub use clarabel_solver::ClarabelContactSolver;
+pub use collision::{BodyShape, Contact, Environment, Plane, Shape, StaticBox};
+pub use contact::{ConeKind, ConicProgram, ContactParams, PgsSettings, SolImp, SolRef};
+pub use error::{SimBuildError, StepError};
+pub use step::{
+    step, ContactForce, ExternalWrench, Integrator, Sim, SimConfig, SimData, SimModel, SolverKind,
+};
