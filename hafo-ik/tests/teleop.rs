@@ -1,0 +1,95 @@
+//! Teleop retargeting on the G1: the figure-eight is tracked, joint targets are continuous (steps
+//! within v_max · dt), unusable input is rejected and held, unreachable targets are reported.
+
+use hafo_ik::stream::HandPoseSample;
+use hafo_ik::teleop::{HandStatus, Teleop, TeleopConfig};
+use hafo_ik::trajectory::FigureEight;
+use nalgebra::{Isometry3, Translation3};
+
+fn teleop() -> (Teleop, Vec<f64>) {
+    let g1 = hafo_robots::g1_29dof();
+    let arms: Vec<&str> = g1
+        .group("upper")
+        .unwrap()
+        .joints
+        .iter()
+        .map(String::as_str)
+        .collect();
+    let config = TeleopConfig::new(
+        ["left_rubber_hand", "right_rubber_hand"],
+        "torso_link",
+        "pelvis",
+        &arms,
+    );
+    let q0 = g1.default_configuration().as_slice().to_vec();
+    let velocity: Vec<f64> = arms
+        .iter()
+        .map(|n| g1.joint(n).unwrap().velocity_limit)
+        .collect();
+    (Teleop::new(&g1.model, config, &q0, None).unwrap(), velocity)
+}
+
+#[test]
+fn figure_eight_is_tracked_continuously() {
+    let (mut t, velocity) = teleop();
+    let dt = 0.02;
+    let samples = FigureEight::new(t.robot_reference_poses()).samples(400, dt);
+    let mut previous: Option<Vec<f64>> = None;
+    let mut worst_mm: f64 = 0.0;
+    for (k, s) in samples.iter().enumerate() {
+        let out = t.step(s, dt).unwrap();
+        assert!(out.joint_targets.iter().all(|v| v.is_finite()));
+        if let Some(p) = &previous {
+            for (i, (a, b)) in out.joint_targets.iter().zip(p).enumerate() {
+                assert!((a - b).abs() <= velocity[i] * dt + 1e-12);
+            }
+        }
+        previous = Some(out.joint_targets.clone());
+        if k > 10 {
+            assert!(
+                out.status.iter().all(|s| *s != HandStatus::Unreachable),
+                "tick {k}: {:?}",
+                out.status
+            );
+            worst_mm = worst_mm.max(out.errors[0].position.max(out.errors[1].position) * 1e3);
+        }
+    }
+    println!("worst tracking error {worst_mm:.3} mm");
+    assert!(worst_mm < 1.0, "worst tracking error {worst_mm} mm");
+}
+
+#[test]
+fn bad_input_is_held_and_unreachable_targets_are_reported_without_jumps() {
+    let (mut t, velocity) = teleop();
+    let dt = 0.02;
+    let reference = t.robot_reference_poses();
+    let mut sample = HandPoseSample {
+        time: 0.0,
+        left: reference[0],
+        right: reference[1],
+    };
+    let first = t.step(&sample, dt).unwrap();
+    // A NaN sample: rejected, the joints hold.
+    sample.left =
+        Isometry3::from_parts(Translation3::new(f64::NAN, 0.0, 0.0), reference[0].rotation);
+    let held = t.step(&sample, dt).unwrap();
+    assert_eq!(held.status[0], HandStatus::InputRejected);
+    assert!(held
+        .joint_targets
+        .iter()
+        .zip(&first.joint_targets)
+        .all(|(a, b)| (a - b).abs() < 1e-6));
+    // The left hand asked 2 m forward: it converges, then is reported unreachable; no NaN, no jump.
+    sample.left = Isometry3::from_parts(Translation3::new(2.0, 0.3, 0.2), reference[0].rotation);
+    let mut previous = held.joint_targets.clone();
+    let mut last = held;
+    for _ in 0..300 {
+        last = t.step(&sample, dt).unwrap();
+        for (i, (a, b)) in last.joint_targets.iter().zip(&previous).enumerate() {
+            assert!(a.is_finite() && (a - b).abs() <= velocity[i] * dt + 1e-12);
+        }
+        previous = last.joint_targets.clone();
+    }
+    assert_eq!(last.status[0], HandStatus::Unreachable);
+    assert_eq!(last.status[1], HandStatus::Tracking);
+}
