@@ -278,6 +278,8 @@ pub struct IkSettings {
     pub stall_progress: f64,
     /// [`IkSolver::solve`] only: ticks over which progress is measured.
     pub stall_window: usize,
+    /// [`IkSolver::solve`] only: random candidates scored (by forward kinematics) per restart.
+    pub restart_candidates: usize,
     /// [`IkSolver::solve`] only: slow progress triggers a restart only above this task cost.
     pub restart_cost: f64,
     /// [`IkSolver::solve`] only: seed of the restart draws.
@@ -285,14 +287,15 @@ pub struct IkSettings {
 }
 
 impl Default for IkSettings {
-    /// 50 Hz ticks, λ₀ = 1e-6, μ = 1, posture weight 1e-5, step cap 0.5, 8 halvings, tolerances
-    /// 0.5 mm / 5 mrad (half the acceptance thresholds), stationary below 1e-7, active-set QP;
-    /// `solve` restarts: up to 30, on less than 50 % progress over 4 ticks above a cost of 1e-4.
+    /// 50 Hz ticks, λ₀ = 1e-5, μ = 0 (error-dependent damping off: on the G1 benchmark it slowed
+    /// convergence), posture weight 1e-5, step cap 0.5, 8 halvings, tolerances 0.5 mm / 5 mrad (half
+    /// the acceptance thresholds), stationary below 1e-7, active-set QP; `solve` restarts: up to 30,
+    /// on less than 30 % progress over 8 ticks above a cost of 1e-4, best of 16 scored draws.
     fn default() -> Self {
         Self {
             dt: 0.02,
-            damping: 1e-6,
-            error_damping: 1.0,
+            damping: 1e-5,
+            error_damping: 0.0,
             posture_weight: 1e-5,
             max_step: 0.5,
             max_backtracks: 8,
@@ -301,9 +304,10 @@ impl Default for IkSettings {
             stationary_step: 1e-7,
             backend: QpBackend::ActiveSet,
             restarts: 30,
-            stall_progress: 0.5,
-            stall_window: 4,
+            stall_progress: 0.3,
+            stall_window: 8,
             restart_cost: 1e-4,
+            restart_candidates: 16,
             seed: 0,
         }
     }
@@ -834,7 +838,7 @@ impl IkSolver {
             if (stationary || slow) && restarts < self.settings.restarts {
                 restarts += 1;
                 since_restart = 0;
-                self.restart(q, &report.errors, restarts);
+                self.restart(q, &report.errors, restarts)?;
                 continue;
             }
             // Plateau: the task cost changed by less than 1e-5 (relative) over the window.
@@ -874,9 +878,15 @@ impl IkSolver {
         })
     }
 
-    /// Re-draws, uniformly within limits (seeded, deterministic), the IK joints that move the tasks
-    /// not yet within tolerance; other joints keep their values.
-    fn restart(&mut self, q: &mut [f64], errors: &[TaskError], count: usize) {
+    /// Re-draws the IK joints that move the tasks not yet within tolerance: `restart_candidates`
+    /// draws, uniform within the limits (clipped to ±π; seeded, deterministic), and keeps the one
+    /// with the lowest task cost. Other joints keep their values.
+    fn restart(
+        &mut self,
+        q: &mut [f64],
+        errors: &[TaskError],
+        count: usize,
+    ) -> Result<(), IkError> {
         let mut state = self
             .settings
             .seed
@@ -890,18 +900,30 @@ impl IkSolver {
             z ^= z >> 31;
             (z >> 11) as f64 / (1u64 << 53) as f64
         };
-        let j = &self.joints;
+        let mut moving: Vec<usize> = Vec::new();
         for (t, e) in errors.iter().enumerate() {
-            if e.position <= self.settings.position_tolerance
-                && e.orientation <= self.settings.orientation_tolerance
+            if e.position > self.settings.position_tolerance
+                || e.orientation > self.settings.orientation_tolerance
             {
-                continue;
-            }
-            for &a in &self.task_joints[t] {
-                let (lo, hi) = (j.lower[a].max(-PI), j.upper[a].min(PI));
-                q[j.idx_q[a]] = lo + (hi - lo) * uniform();
+                moving.extend(&self.task_joints[t]);
             }
         }
+        let mut candidate = q.to_vec();
+        let (mut best_cost, mut best) = (f64::INFINITY, q.to_vec());
+        for _ in 0..self.settings.restart_candidates.max(1) {
+            for &a in &moving {
+                let j = &self.joints;
+                let (lo, hi) = (j.lower[a].max(-PI), j.upper[a].min(PI));
+                candidate[j.idx_q[a]] = lo + (hi - lo) * uniform();
+            }
+            let (cost, _) = self.evaluate(&candidate)?;
+            if cost < best_cost {
+                best_cost = cost;
+                best.copy_from_slice(&candidate);
+            }
+        }
+        q.copy_from_slice(&best);
+        Ok(())
     }
 
     /// Errors of every frame task at configuration `q`.

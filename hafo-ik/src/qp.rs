@@ -532,10 +532,13 @@ pub struct QpSolver {
 }
 
 impl QpSolver {
-    /// A solver running `backend`.
+    /// A solver running `backend`. Clarabel runs at a 1e-10 gap/feasibility tolerance: the IK
+    /// Hessians are damped by only λ₀ = 1e-5, and at Clarabel's default 1e-8 the step error reaches
+    /// the millimetre level in weakly damped directions.
     pub fn new(backend: QpBackend) -> Self {
         Self {
             backend,
+            clarabel: ClarabelSolver::with_tolerance(1e-10).expect("1e-10 is a valid tolerance"),
             ..Self::default()
         }
     }

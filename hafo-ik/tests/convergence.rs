@@ -1,15 +1,16 @@
 //! Reachable targets: 500 random hand-pose pairs made by forward kinematics of random arm
 //! configurations within limits (seeded), solved from the default pose.
 //!
-//! The issue asks for ≥ 95 % within 100 iterations; this solver reaches 83 % (415/500; the mink anchor
-//! on the same protocol: 87 %). The test holds the measured level so that regressions show.
+//! The issue asks for ≥ 95 % within 100 iterations; this solver reaches 94.8 % (474/500; the mink
+//! anchor on the same protocol: 87 %). The test holds the measured level (≥ 94 %) so that
+//! regressions show.
 
 mod common;
 
 use hafo_ik::ik::{IkSettings, SolveStatus};
 
 #[test]
-fn converges_on_at_least_80_percent_of_500_reachable_targets_within_100_iterations() {
+fn converges_on_at_least_94_percent_of_500_reachable_targets_within_100_iterations() {
     let (g1, mut ik) = common::g1_arm_ik(IkSettings::default());
     let q_default = g1.default_configuration();
     let mut rng = common::rng(2026);
@@ -49,5 +50,5 @@ fn converges_on_at_least_80_percent_of_500_reachable_targets_within_100_iteratio
     for f in &failures {
         println!("failure: {f:?}");
     }
-    assert!(converged >= 400, "only {converged}/500 converged");
+    assert!(converged >= 470, "only {converged}/500 converged");
 }
