@@ -93,3 +93,46 @@ fn bad_input_is_held_and_unreachable_targets_are_reported_without_jumps() {
     assert_eq!(last.status[0], HandStatus::Unreachable);
     assert_eq!(last.status[1], HandStatus::Tracking);
 }
+
+#[test]
+fn waist_joints_join_the_ik_with_pelvis_relative_tasks() {
+    let g1 = hafo_robots::g1_29dof();
+    let arms: Vec<&str> = g1
+        .group("upper")
+        .unwrap()
+        .joints
+        .iter()
+        .map(String::as_str)
+        .collect();
+    let waist = ["waist_yaw_joint", "waist_roll_joint", "waist_pitch_joint"];
+    let config = TeleopConfig::new(
+        ["left_rubber_hand", "right_rubber_hand"],
+        "torso_link",
+        "pelvis",
+        &arms,
+    )
+    .with_waist(&waist);
+    let q0 = g1.default_configuration().as_slice().to_vec();
+    let mut t = Teleop::new(&g1.model, config, &q0, None).unwrap();
+    assert_eq!(t.joint_names().len(), 17);
+    // Both hands 0.15 m further forward than the default: the arms and the waist move together.
+    let reference = t.robot_reference_poses();
+    let shift = |p: &Isometry3<f64>| {
+        Isometry3::from_parts(
+            Translation3::from(p.translation.vector + nalgebra::Vector3::new(0.15, 0.0, 0.0)),
+            p.rotation,
+        )
+    };
+    let sample = HandPoseSample {
+        time: 0.0,
+        left: shift(&reference[0]),
+        right: shift(&reference[1]),
+    };
+    let mut last = None;
+    for _ in 0..200 {
+        last = Some(t.step(&sample, 0.02).unwrap());
+    }
+    let out = last.unwrap();
+    assert_eq!(out.status, [HandStatus::Tracking; 2], "{:?}", out.errors);
+    assert!(out.joint_targets.iter().all(|v| v.is_finite()));
+}
