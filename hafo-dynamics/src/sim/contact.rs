@@ -313,7 +313,7 @@ impl Default for PgsSettings {
     fn default() -> Self {
         Self {
             max_sweeps: 200,
-            tol: 1e-7,
+            tol: 1e-5,
             max_inner: 30,
         }
     }
