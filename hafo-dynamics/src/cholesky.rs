@@ -12,37 +12,38 @@ const NONE: usize = usize::MAX;
 /// Factorises `data.mass_matrix` (run [`crba`](crate::crba) first) as `Lᵀ D L`, `L` unit lower
 /// triangular with the tree's sparsity.
 ///
-/// Writes `data.mass_matrix_factor` (strictly lower part = L, diagonal = D; other entries untouched
-/// and meaningless) and `data.mass_matrix_factor_dinv` (`[nv]`, 1 / D). Fails if a pivot is not > 0.
+/// Writes `data.mass_matrix_factor` and `data.mass_matrix_factor_dinv` (`[nv]`, 1 / D). The factor is
+/// stored transposed for locality: entry `(i, k)` with `i` an ancestor dof of `k` holds `L[k][i]`, and
+/// `(k, k)` holds `D[k]`; other entries are untouched and meaningless. Fails if a pivot is not > 0.
 pub fn ltdl_factor(model: &Model, data: &mut Data) -> Result<(), InputError> {
     let nv = model.nv;
     let parent = &model.dof_parent;
-    let h = &mut data.mass_matrix_factor;
-    let m = &data.mass_matrix;
-    // Copy the lower triangle on each branch (H[k][i] for i an ancestor of k, and the diagonal).
+    let h = data.mass_matrix_factor.as_mut_slice();
+    let m = data.mass_matrix.as_slice();
+    // Copy M on each branch (column k holds row k of H: entries of k's ancestors and the diagonal).
     for k in 0..nv {
         let mut i = k;
         while i != NONE {
-            h[(k, i)] = m[(k, i)];
+            h[i + k * nv] = m[i + k * nv];
             i = parent[i];
         }
     }
     // Eliminate from the leaves: for each ancestor i of k, H[i][j] -= H[k][i] H[k][j] / H[k][k].
     for k in (0..nv).rev() {
-        let d = h[(k, k)];
+        let d = h[k + k * nv];
         if d.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             return Err(InputError::NotPositiveDefinite { dof: k, value: d });
         }
         let mut i = parent[k];
         while i != NONE {
-            let a = h[(k, i)] / d;
+            let a = h[i + k * nv] / d;
             let mut j = i;
             while j != NONE {
-                let hkj = h[(k, j)];
-                h[(i, j)] -= a * hkj;
+                let hkj = h[j + k * nv];
+                h[j + i * nv] -= a * hkj;
                 j = parent[j];
             }
-            h[(k, i)] = a;
+            h[i + k * nv] = a;
             i = parent[i];
         }
         data.mass_matrix_factor_dinv[k] = 1.0 / d;
@@ -50,18 +51,32 @@ pub fn ltdl_factor(model: &Model, data: &mut Data) -> Result<(), InputError> {
     Ok(())
 }
 
+/// `x = L⁻¹ x` (from the root down), `h` the transposed factor.
+#[inline]
+fn solve_l(nv: usize, parent: &[usize], h: &[f64], x: &mut [f64]) {
+    for i in 0..nv {
+        let mut s = x[i];
+        let mut j = parent[i];
+        while j != NONE {
+            s -= h[j + i * nv] * x[j];
+            j = parent[j];
+        }
+        x[i] = s;
+    }
+}
+
 /// Solves `M x = b` in place with the factor of [`ltdl_factor`]: `x = L⁻¹ D⁻¹ L⁻ᵀ b`.
 pub fn ltdl_solve_in_place(model: &Model, data: &Data, x: &mut [f64]) -> Result<(), InputError> {
     check_vec("b", x, model.nv)?;
     let nv = model.nv;
     let parent = &model.dof_parent;
-    let h = &data.mass_matrix_factor;
+    let h = data.mass_matrix_factor.as_slice();
     // y = L⁻ᵀ b (from the leaves up).
     for i in (0..nv).rev() {
         let xi = x[i];
         let mut j = parent[i];
         while j != NONE {
-            x[j] -= h[(i, j)] * xi;
+            x[j] -= h[j + i * nv] * xi;
             j = parent[j];
         }
     }
@@ -69,16 +84,8 @@ pub fn ltdl_solve_in_place(model: &Model, data: &Data, x: &mut [f64]) -> Result<
     for (xi, di) in x.iter_mut().zip(data.mass_matrix_factor_dinv.iter()) {
         *xi *= di;
     }
-    // x = L⁻¹ z (from the root down).
-    for i in 0..nv {
-        let mut s = x[i];
-        let mut j = parent[i];
-        while j != NONE {
-            s -= h[(i, j)] * x[j];
-            j = parent[j];
-        }
-        x[i] = s;
-    }
+    // x = L⁻¹ z.
+    solve_l(nv, parent, h, x);
     Ok(())
 }
 
@@ -92,20 +99,33 @@ pub fn ltdl_solve(model: &Model, data: &mut Data, b: &[f64]) -> Result<(), Input
     r
 }
 
-/// The full inverse of the mass matrix from the factor of [`ltdl_factor`], into `data.mass_matrix_inverse`
-/// (`[nv × nv]`), by solving against each unit vector.
+/// The full inverse of the mass matrix from the factor of [`ltdl_factor`], into
+/// `data.mass_matrix_inverse` (`[nv × nv]`): column k solves `M x = e_k`, where `L⁻ᵀ e_k` only touches
+/// the ancestors of k.
 pub fn mass_matrix_inverse(model: &Model, data: &mut Data) -> Result<(), InputError> {
     let nv = model.nv;
-    let mut inv = std::mem::replace(
-        &mut data.mass_matrix_inverse,
-        nalgebra::DMatrix::zeros(0, 0),
-    );
+    let parent = &model.dof_parent;
+    let h = data.mass_matrix_factor.as_slice();
+    let dinv = data.mass_matrix_factor_dinv.as_slice();
+    let inv = data.mass_matrix_inverse.as_mut_slice();
     for k in 0..nv {
-        let mut col = inv.column_mut(k);
-        col.fill(0.0);
-        col[k] = 1.0;
-        ltdl_solve_in_place(model, data, col.as_mut_slice())?;
+        let x = &mut inv[k * nv..(k + 1) * nv];
+        x.fill(0.0);
+        // y = L⁻ᵀ e_k: walk up the ancestors of k.
+        x[k] = 1.0;
+        let mut i = k;
+        while i != NONE {
+            let xi = x[i];
+            let mut j = parent[i];
+            while j != NONE {
+                x[j] -= h[j + i * nv] * xi;
+                j = parent[j];
+            }
+            x[i] = xi * dinv[i];
+            i = parent[i];
+        }
+        // x = L⁻¹ D⁻¹ y.
+        solve_l(nv, parent, h, x);
     }
-    data.mass_matrix_inverse = inv;
     Ok(())
 }

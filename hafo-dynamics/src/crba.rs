@@ -75,7 +75,8 @@ pub(crate) fn column(jac: &nalgebra::Matrix6xX<f64>, k: usize) -> Motion {
 pub fn crba(model: &Model, data: &mut Data, q: &[f64]) -> Result<(), InputError> {
     check_vec("q", q, model.nq)?;
     world_positions_pass(model, data, q)?;
-    let m = &mut data.mass_matrix;
+    let nv = model.nv;
+    let m = data.mass_matrix.as_mut_slice();
     let jac = &data.joint_jacobians;
     for i in (1..model.njoints()).rev() {
         let j = &model.joints[i];
@@ -94,8 +95,8 @@ pub fn crba(model: &Model, data: &mut Data, q: &[f64]) -> Result<(), InputError>
             let mut r = k;
             loop {
                 let val = jac.fixed_view::<6, 1>(0, r).dot(&fv);
-                m[(r, k)] = val;
-                m[(k, r)] = val;
+                m[r + k * nv] = val;
+                m[k + r * nv] = val;
                 r = model.dof_parent[r];
                 if r == usize::MAX {
                     break;
@@ -110,8 +111,8 @@ pub fn crba(model: &Model, data: &mut Data, q: &[f64]) -> Result<(), InputError>
         }
     }
     // Rotor inertias on the diagonal.
-    for k in 0..model.nv {
-        m[(k, k)] += model.armature[k];
+    for k in 0..nv {
+        m[k + k * nv] += model.armature[k];
     }
     Ok(())
 }

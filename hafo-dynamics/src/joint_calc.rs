@@ -61,7 +61,7 @@ pub(crate) fn joint_placement(j: &Joint, qj: &[f64]) -> Result<SE3, InputError> 
     let p = &j.placement;
     Ok(match &j.jtype {
         JointType::Revolute(axis) => {
-            let (s, c) = qj[0].sin_cos();
+            let (s, c) = crate::fast_math::sin_cos(qj[0]);
             SE3 {
                 rotation: rotate_about(&p.rotation, axis, c, s, qj[0]),
                 translation: p.translation,

@@ -107,9 +107,14 @@ impl SE3 {
     /// Composition `self · other`: with `self = a_from_b` and `other = b_from_c`, returns `a_from_c`.
     #[inline]
     pub fn compose(&self, other: &SE3) -> SE3 {
+        let r = &self.rotation;
+        // Column-by-column products keep the 3×3 product fully unrolled.
+        let c0 = r * other.rotation.column(0);
+        let c1 = r * other.rotation.column(1);
+        let c2 = r * other.rotation.column(2);
         SE3 {
-            rotation: self.rotation * other.rotation,
-            translation: self.rotation * other.translation + self.translation,
+            rotation: Matrix3::from_columns(&[c0, c1, c2]),
+            translation: r * other.translation + self.translation,
         }
     }
 
