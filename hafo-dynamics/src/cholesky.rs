@@ -12,19 +12,19 @@ const NONE: usize = usize::MAX;
 /// Factorises `data.mass_matrix` (run [`crba`](crate::crba) first) as `Lᵀ D L`, `L` unit lower
 /// triangular with the tree's sparsity.
 ///
-/// Writes `data.mass_matrix_factor` and `data.mass_matrix_factor_dinv` (`[nv]`, 1 / D). The factor is
-/// stored transposed for locality: entry `(i, k)` with `i` an ancestor dof of `k` holds `L[k][i]`, and
-/// `(k, k)` holds `D[k]`; other entries are untouched and meaningless. Fails if a pivot is not > 0.
+/// Writes `data.mass_matrix_factor` (entry `(k, i)` with `i` an ancestor dof of `k` holds `L[k][i]`,
+/// `(k, k)` holds `D[k]`; other entries are untouched and meaningless) and
+/// `data.mass_matrix_factor_dinv` (`[nv]`, 1 / D). Fails if a pivot is not > 0.
 pub fn ltdl_factor(model: &Model, data: &mut Data) -> Result<(), InputError> {
     let nv = model.nv;
     let parent = &model.dof_parent;
     let h = data.mass_matrix_factor.as_mut_slice();
     let m = data.mass_matrix.as_slice();
-    // Copy M on each branch (column k holds row k of H: entries of k's ancestors and the diagonal).
+    // Copy M on each branch (row k: the entries of k's ancestors and the diagonal).
     for k in 0..nv {
         let mut i = k;
         while i != NONE {
-            h[i + k * nv] = m[i + k * nv];
+            h[k + i * nv] = m[k + i * nv];
             i = parent[i];
         }
     }
@@ -36,14 +36,14 @@ pub fn ltdl_factor(model: &Model, data: &mut Data) -> Result<(), InputError> {
         }
         let mut i = parent[k];
         while i != NONE {
-            let a = h[i + k * nv] / d;
+            let a = h[k + i * nv] / d;
             let mut j = i;
             while j != NONE {
-                let hkj = h[j + k * nv];
-                h[j + i * nv] -= a * hkj;
+                let hkj = h[k + j * nv];
+                h[i + j * nv] -= a * hkj;
                 j = parent[j];
             }
-            h[i + k * nv] = a;
+            h[k + i * nv] = a;
             i = parent[i];
         }
         data.mass_matrix_factor_dinv[k] = 1.0 / d;
@@ -51,14 +51,14 @@ pub fn ltdl_factor(model: &Model, data: &mut Data) -> Result<(), InputError> {
     Ok(())
 }
 
-/// `x = L⁻¹ x` (from the root down), `h` the transposed factor.
+/// `x = L⁻¹ x` (from the root down), `h` the factor (column-major).
 #[inline]
 fn solve_l(nv: usize, parent: &[usize], h: &[f64], x: &mut [f64]) {
     for i in 0..nv {
         let mut s = x[i];
         let mut j = parent[i];
         while j != NONE {
-            s -= h[j + i * nv] * x[j];
+            s -= h[i + j * nv] * x[j];
             j = parent[j];
         }
         x[i] = s;
@@ -76,7 +76,7 @@ pub fn ltdl_solve_in_place(model: &Model, data: &Data, x: &mut [f64]) -> Result<
         let xi = x[i];
         let mut j = parent[i];
         while j != NONE {
-            x[j] -= h[j + i * nv] * xi;
+            x[j] -= h[i + j * nv] * xi;
             j = parent[j];
         }
     }
@@ -118,7 +118,7 @@ pub fn mass_matrix_inverse(model: &Model, data: &mut Data) -> Result<(), InputEr
             let xi = x[i];
             let mut j = parent[i];
             while j != NONE {
-                x[j] -= h[j + i * nv] * xi;
+                x[j] -= h[i + j * nv] * xi;
                 j = parent[j];
             }
             x[i] = xi * dinv[i];

@@ -45,9 +45,9 @@ pub struct Data {
     pub ddq: DVector<f64>,
     /// `[nv × nv]` joint-space mass matrix, full symmetric, armature on the diagonal. Written by crba.
     pub mass_matrix: DMatrix<f64>,
-    /// `[nv × nv]` tree-sparse factor of the mass matrix `M = Lᵀ D L` (`L` unit lower triangular),
-    /// stored transposed: entry `(i, k)`, `i` an ancestor dof of `k`, holds `L[k][i]`; `(k, k)` holds
-    /// `D[k]`; other entries are meaningless. Written by `ltdl_factor`.
+    /// `[nv × nv]` tree-sparse factor of the mass matrix `M = Lᵀ D L` (`L` unit lower triangular):
+    /// entry `(k, i)`, `i` an ancestor dof of `k`, holds `L[k][i]`; `(k, k)` holds `D[k]`; other entries
+    /// are meaningless. Written by `ltdl_factor`.
     pub mass_matrix_factor: DMatrix<f64>,
     /// `[nv]` the inverse of D of the factor. Written by `ltdl_factor`.
     pub mass_matrix_factor_dinv: DVector<f64>,
