@@ -1,7 +1,14 @@
-//! `hafo`: the glue of hafo-rs. Re-exports the workspace crates.
+//! `hafo`: the glue of hafo-rs. Re-exports the workspace crates and provides the HAFO G1 training
+//! environment ([`env::HafoG1Env`], a [`hafo_ppo::VecEnv`]).
 pub use hafo_dynamics as dynamics;
 pub use hafo_forces as forces;
 pub use hafo_ik as ik;
 pub use hafo_ppo as ppo;
 pub use hafo_rewards as rewards;
 pub use hafo_robots as robots;
+
+pub mod env;
+pub mod error;
+
+pub use env::{HafoEnvConfig, HafoG1Env};
+pub use error::HafoError;

@@ -1,0 +1,480 @@
+//! Serde configuration of [`HafoG1Env`](super::HafoG1Env). Defaults are the paper's and FALCON's values
+//! (`../shared/notes/rl_reference.md` §2-§5, §10); where neither publishes a number the default is ours and
+//! says so.
+
+use hafo_forces::{
+    ActivationConfig, CurriculumConfig, HandLoadConfig, SpringDamperConfig, SuspensionRanges,
+    VelocityPushConfig,
+};
+use hafo_rewards::RewardConfig;
+use serde::{Deserialize, Serialize};
+
+use crate::error::HafoError;
+
+/// Everything the HAFO G1 environment needs. `HafoEnvConfig::default()` is the training set-up.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct HafoEnvConfig {
+    /// Number of parallel environments.
+    pub num_envs: usize,
+    /// Base seed; environment `i` draws from `hafo_forces::env_seed(seed, i)`.
+    pub seed: u64,
+    /// Worker threads for stepping the environments (0: rayon's global pool). Results do not depend on it.
+    pub threads: usize,
+    /// Physics time step (s). FALCON: 0.005.
+    pub sim_dt: f64,
+    /// Physics steps per policy step. FALCON: 4 (policy at 50 Hz).
+    pub decimation: usize,
+    /// Episode length before a time-out (s). FALCON: 10 s = 500 policy steps.
+    pub episode_length_s: f64,
+    /// Start the first episode of each environment at a random length in `[0, max)` (legged_gym's
+    /// `init_at_random_ep_len`), so that resets spread out over time.
+    pub random_initial_episode_length: bool,
+    /// Scale from action to joint offset (rad). FALCON: 0.25.
+    pub action_scale: f64,
+    /// Δ: bound on the upper body's scaled residual, `|0.25·a| ≤ Δ` (rad). HAFO gives no value; 0.5 rad is
+    /// our assumption.
+    pub upper_residual_limit: f64,
+    /// Clip of the raw actions before anything else. FALCON: 100.
+    pub action_clip: f64,
+    /// Factor on the URDF effort limits at which torques are clipped. FALCON's training command line: 0.9.
+    pub effort_scale: f64,
+    /// Nominal pelvis height for the base-height reward (m). legged_gym G1: 0.78.
+    pub base_height_target: f64,
+    /// Progressive imitation (the α ramp of the upper reference).
+    pub imitation: ImitationConfig,
+    /// Random arm reference trajectories.
+    pub reference: ReferenceConfig,
+    /// Velocity and stand commands.
+    pub commands: CommandConfig,
+    /// Failure conditions.
+    pub termination: TerminationConfig,
+    /// Reset distribution.
+    pub reset: ResetConfig,
+    /// External forces and their curriculum.
+    pub forces: ForceSetup,
+    /// Domain randomisation (Table D.4).
+    pub randomization: RandomizationConfig,
+    /// Observation scales.
+    pub obs_scales: ObsScales,
+    /// Reward weights (hafo-rewards' defaults are the paper's Table B.2).
+    pub rewards: RewardConfig,
+}
+
+impl Default for HafoEnvConfig {
+    fn default() -> Self {
+        Self {
+            num_envs: 64,
+            seed: 1,
+            threads: 0,
+            sim_dt: 0.005,
+            decimation: 4,
+            episode_length_s: 10.0,
+            random_initial_episode_length: false,
+            action_scale: 0.25,
+            upper_residual_limit: 0.5,
+            action_clip: 100.0,
+            effort_scale: 0.9,
+            base_height_target: 0.78,
+            imitation: ImitationConfig::default(),
+            reference: ReferenceConfig::default(),
+            commands: CommandConfig::default(),
+            termination: TerminationConfig::default(),
+            reset: ResetConfig::default(),
+            forces: ForceSetup::default(),
+            randomization: RandomizationConfig::default(),
+            obs_scales: ObsScales::default(),
+            rewards: RewardConfig::default(),
+        }
+    }
+}
+
+/// Progressive imitation: the upper reference is `ref_α = q₀ + α (q_ref − q₀)` with `q₀` the measured arm angles
+/// (the paper's `q₀ᵘ(t)`, "the actual joint angle vector at time t") and `α` ramping linearly from
+/// `initial_alpha` to 1 over the first `ramp_s` seconds of each episode. HAFO publishes neither the ramp shape nor
+/// its length: both are our choice.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ImitationConfig {
+    /// Seconds for α to reach 1 (0: α = 1 from the start).
+    pub ramp_s: f64,
+    /// α at the start of an episode, in [0, 1].
+    pub initial_alpha: f64,
+}
+
+impl Default for ImitationConfig {
+    fn default() -> Self {
+        Self {
+            ramp_s: 2.0,
+            initial_alpha: 0.0,
+        }
+    }
+}
+
+/// Random arm reference motions. No motion-capture data is available offline, so each environment draws, at
+/// every reset, a smooth trajectory per arm joint: `q_ref(t) = c + Σₖ Aₖ sin(2π fₖ t + φₖ)`, kept inside the
+/// joint limits (shrunk by `limit_margin`) by construction (`Σ|Aₖ|` never exceeds the distance from `c` to the
+/// nearer limit). With probability `static_probability` the pose is held fixed (FALCON's
+/// `fix_upper_body_prob` 0.3).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ReferenceConfig {
+    /// Sinusoids per joint.
+    pub sinusoids: usize,
+    /// Frequency range (Hz).
+    pub frequency_hz: (f64, f64),
+    /// Fraction of the available range the oscillation may use, in [0, 1].
+    pub amplitude_fraction: f64,
+    /// How far the centre `c` moves from the default pose towards a uniform draw in the limits, in [0, 1].
+    pub centre_spread: f64,
+    /// Fraction of each joint range kept free at both ends, in [0, 0.5).
+    pub limit_margin: f64,
+    /// Probability that an episode holds one fixed arm pose.
+    pub static_probability: f64,
+}
+
+impl Default for ReferenceConfig {
+    fn default() -> Self {
+        Self {
+            sinusoids: 3,
+            frequency_hz: (0.05, 0.5),
+            amplitude_fraction: 0.5,
+            centre_spread: 0.3,
+            limit_margin: 0.1,
+            static_probability: 0.3,
+        }
+    }
+}
+
+/// Velocity and stand commands (FALCON: U(−1, 1) each, stand with probability 0.4, resampled every 10 s,
+/// small planar commands zeroed).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CommandConfig {
+    /// Range of the forward velocity command (m/s).
+    pub lin_vel_x: (f64, f64),
+    /// Range of the lateral velocity command (m/s).
+    pub lin_vel_y: (f64, f64),
+    /// Range of the yaw-rate command (rad/s).
+    pub yaw_rate: (f64, f64),
+    /// Probability that a command is "stand" (all velocities zero, stand flag 1).
+    pub stand_probability: f64,
+    /// Seconds between command resamples.
+    pub resample_s: f64,
+    /// Planar commands with ‖(vx, vy)‖ below this are zeroed (m/s).
+    pub small_command_threshold: f64,
+}
+
+impl Default for CommandConfig {
+    fn default() -> Self {
+        Self {
+            lin_vel_x: (-1.0, 1.0),
+            lin_vel_y: (-1.0, 1.0),
+            yaw_rate: (-1.0, 1.0),
+            stand_probability: 0.4,
+            resample_s: 10.0,
+            small_command_threshold: 0.2,
+        }
+    }
+}
+
+/// Failure conditions (FALCON): |g_x| or |g_y| of the projected gravity above a threshold, or a low pelvis.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TerminationConfig {
+    /// Bound on |g_x| and |g_y|. FALCON: 0.8.
+    pub max_gravity_xy: f64,
+    /// Minimum pelvis height (m). FALCON: 0.3.
+    pub min_base_height: f64,
+}
+
+impl Default for TerminationConfig {
+    fn default() -> Self {
+        Self {
+            max_gravity_xy: 0.8,
+            min_base_height: 0.3,
+        }
+    }
+}
+
+/// Reset distribution (FALCON): lower joints at default × U(0.5, 1.5), arms on their reference, root twist
+/// U(−0.5, 0.5) in all six components, pelvis at the default height.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ResetConfig {
+    /// Range of the factor on the lower joints' default positions.
+    pub lower_dof_scale: (f64, f64),
+    /// Half-width of the uniform root twist (m/s and rad/s).
+    pub root_velocity: f64,
+}
+
+impl Default for ResetConfig {
+    fn default() -> Self {
+        Self {
+            lower_dof_scale: (0.5, 1.5),
+            root_velocity: 0.5,
+        }
+    }
+}
+
+/// External forces: the pelvis spring-damper (Eq. 4) with a random suspension schedule and on/off gate, hand
+/// loads on both rubber hands, velocity pushes; the per-environment force curriculum scales all of them.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ForceSetup {
+    /// Apply the pelvis spring-damper.
+    pub spring_enabled: bool,
+    /// Spring-damper gains (hafo-forces defaults: 200 N/m, 100 N·s/m).
+    pub spring: SpringDamperConfig,
+    /// Suspension schedule ranges; the lift height is scaled by the curriculum level.
+    pub suspension: SuspensionRanges,
+    /// On/off gate of the spring.
+    pub activation: ActivationConfig,
+    /// Apply hand loads.
+    pub hand_loads_enabled: bool,
+    /// Hand-load model (FALCON's bounds, Dirichlet weights, zero masks, torque-limit bounds).
+    pub hand_loads: HandLoadConfig,
+    /// Apply velocity pushes.
+    pub push_enabled: bool,
+    /// Velocity pushes (magnitude scaled by the level).
+    pub push: VelocityPushConfig,
+    /// Force curriculum (FALCON: start 0.1, +0.02 above 210 steps, −0.02 below 200).
+    pub curriculum: CurriculumConfig,
+}
+
+impl Default for ForceSetup {
+    fn default() -> Self {
+        Self {
+            spring_enabled: true,
+            spring: SpringDamperConfig::default(),
+            suspension: SuspensionRanges::default(),
+            activation: ActivationConfig::default(),
+            hand_loads_enabled: true,
+            hand_loads: HandLoadConfig::default(),
+            push_enabled: true,
+            push: VelocityPushConfig::default(),
+            curriculum: CurriculumConfig::default(),
+        }
+    }
+}
+
+impl ForceSetup {
+    /// Every force switched off (the curriculum still exists, at its configured levels).
+    #[must_use]
+    pub fn disabled() -> Self {
+        Self {
+            spring_enabled: false,
+            hand_loads_enabled: false,
+            push_enabled: false,
+            ..Self::default()
+        }
+    }
+}
+
+/// Domain randomisation as the paper's Table D.4. Friction, masses and the CoM are drawn once per environment
+/// (a per-environment model copy, as legged_gym does at start-up); gain scales and the control delay at every
+/// reset.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RandomizationConfig {
+    /// Master switch.
+    pub enabled: bool,
+    /// Ground (and shape) friction range. Table D.4: U(0.25, 1.25).
+    pub friction: (f64, f64),
+    /// Factor on kp and on kd (one draw each). Table D.4: U(0.9, 1.1).
+    pub gain_scale: (f64, f64),
+    /// Mass added to the pelvis (kg). Table D.4: U(−1, 3).
+    pub base_mass_added: (f64, f64),
+    /// Factor on every other link's mass (and inertia). Table D.4: U(0.9, 1.2).
+    pub link_mass_scale: (f64, f64),
+    /// Half-width of the pelvis CoM shift per axis (m). Table D.4 prints "U(−0.01, 0.01) cm"; we read the
+    /// numbers as metres (legged_gym's usual magnitude) — an interpretation.
+    pub base_com_offset: f64,
+    /// Probability of a one-policy-step (20 ms) control delay; otherwise none. Table D.4: U(0, 20) ms, which a
+    /// 50 Hz policy can only realise as 0 or 1 step.
+    pub delay_probability: f64,
+}
+
+impl Default for RandomizationConfig {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            friction: (0.25, 1.25),
+            gain_scale: (0.9, 1.1),
+            base_mass_added: (-1.0, 3.0),
+            link_mass_scale: (0.9, 1.2),
+            base_com_offset: 0.01,
+            delay_probability: 0.5,
+        }
+    }
+}
+
+/// Observation scales (legged_gym / FALCON).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ObsScales {
+    /// Base angular velocity (0.25).
+    pub ang_vel: f64,
+    /// Joint velocity (0.05).
+    pub dof_vel: f64,
+    /// Base linear velocity in the critic (2.0).
+    pub lin_vel: f64,
+    /// Forces in the critic (0.1, FALCON's EE-force scale).
+    pub force: f64,
+}
+
+impl Default for ObsScales {
+    fn default() -> Self {
+        Self {
+            ang_vel: 0.25,
+            dof_vel: 0.05,
+            lin_vel: 2.0,
+            force: 0.1,
+        }
+    }
+}
+
+fn bad(field: &'static str, value: impl std::fmt::Debug, reason: &'static str) -> HafoError {
+    HafoError::InvalidConfig {
+        field,
+        value: format!("{value:?}"),
+        reason,
+    }
+}
+
+fn check_range(field: &'static str, r: (f64, f64), min: f64) -> Result<(), HafoError> {
+    if !(r.0.is_finite() && r.1.is_finite() && r.0 <= r.1 && r.0 >= min) {
+        return Err(bad(
+            field,
+            r,
+            "need finite min <= max within the allowed domain",
+        ));
+    }
+    Ok(())
+}
+
+fn check_prob(field: &'static str, p: f64) -> Result<(), HafoError> {
+    if !(0.0..=1.0).contains(&p) {
+        return Err(bad(field, p, "must be in [0, 1]"));
+    }
+    Ok(())
+}
+
+fn check_pos(field: &'static str, x: f64) -> Result<(), HafoError> {
+    if !(x.is_finite() && x > 0.0) {
+        return Err(bad(field, x, "must be finite and > 0"));
+    }
+    Ok(())
+}
+
+fn check_nonneg(field: &'static str, x: f64) -> Result<(), HafoError> {
+    if !(x.is_finite() && x >= 0.0) {
+        return Err(bad(field, x, "must be finite and >= 0"));
+    }
+    Ok(())
+}
+
+impl HafoEnvConfig {
+    /// Policy time step `sim_dt · decimation` (s).
+    #[must_use]
+    pub fn policy_dt(&self) -> f64 {
+        self.sim_dt * self.decimation as f64
+    }
+
+    /// Episode length in policy steps (at least 1).
+    #[must_use]
+    pub fn max_episode_steps(&self) -> u64 {
+        ((self.episode_length_s / self.policy_dt()).round() as u64).max(1)
+    }
+
+    /// Checks every field; the error names the first offending one with its value.
+    ///
+    /// # Errors
+    /// [`HafoError::InvalidConfig`].
+    pub fn validate(&self) -> Result<(), HafoError> {
+        if self.num_envs == 0 {
+            return Err(bad(
+                "num_envs",
+                self.num_envs,
+                "need at least one environment",
+            ));
+        }
+        check_pos("sim_dt", self.sim_dt)?;
+        if self.decimation == 0 {
+            return Err(bad("decimation", self.decimation, "must be >= 1"));
+        }
+        check_pos("episode_length_s", self.episode_length_s)?;
+        check_pos("action_scale", self.action_scale)?;
+        check_nonneg("upper_residual_limit", self.upper_residual_limit)?;
+        check_pos("action_clip", self.action_clip)?;
+        check_pos("effort_scale", self.effort_scale)?;
+        check_pos("base_height_target", self.base_height_target)?;
+        check_nonneg("imitation.ramp_s", self.imitation.ramp_s)?;
+        check_prob("imitation.initial_alpha", self.imitation.initial_alpha)?;
+        let r = &self.reference;
+        check_range("reference.frequency_hz", r.frequency_hz, 0.0)?;
+        check_prob("reference.amplitude_fraction", r.amplitude_fraction)?;
+        check_prob("reference.centre_spread", r.centre_spread)?;
+        if !(0.0..0.5).contains(&r.limit_margin) {
+            return Err(bad(
+                "reference.limit_margin",
+                r.limit_margin,
+                "must be in [0, 0.5)",
+            ));
+        }
+        check_prob("reference.static_probability", r.static_probability)?;
+        let c = &self.commands;
+        check_range("commands.lin_vel_x", c.lin_vel_x, f64::NEG_INFINITY)?;
+        check_range("commands.lin_vel_y", c.lin_vel_y, f64::NEG_INFINITY)?;
+        check_range("commands.yaw_rate", c.yaw_rate, f64::NEG_INFINITY)?;
+        check_prob("commands.stand_probability", c.stand_probability)?;
+        check_pos("commands.resample_s", c.resample_s)?;
+        check_nonneg(
+            "commands.small_command_threshold",
+            c.small_command_threshold,
+        )?;
+        check_pos(
+            "termination.max_gravity_xy",
+            self.termination.max_gravity_xy,
+        )?;
+        if !self.termination.min_base_height.is_finite() {
+            return Err(bad(
+                "termination.min_base_height",
+                self.termination.min_base_height,
+                "must be finite",
+            ));
+        }
+        check_range("reset.lower_dof_scale", self.reset.lower_dof_scale, 0.0)?;
+        check_nonneg("reset.root_velocity", self.reset.root_velocity)?;
+        let d = &self.randomization;
+        check_range("randomization.friction", d.friction, 0.0)?;
+        check_range("randomization.gain_scale", d.gain_scale, 0.0)?;
+        check_range(
+            "randomization.base_mass_added",
+            d.base_mass_added,
+            f64::NEG_INFINITY,
+        )?;
+        check_range("randomization.link_mass_scale", d.link_mass_scale, 0.0)?;
+        if d.link_mass_scale.0 <= 0.0 {
+            return Err(bad(
+                "randomization.link_mass_scale",
+                d.link_mass_scale,
+                "must be > 0",
+            ));
+        }
+        check_nonneg("randomization.base_com_offset", d.base_com_offset)?;
+        check_prob("randomization.delay_probability", d.delay_probability)?;
+        let s = &self.obs_scales;
+        for (f, v) in [
+            ("obs_scales.ang_vel", s.ang_vel),
+            ("obs_scales.dof_vel", s.dof_vel),
+            ("obs_scales.lin_vel", s.lin_vel),
+            ("obs_scales.force", s.force),
+        ] {
+            if !v.is_finite() {
+                return Err(bad(f, v, "must be finite"));
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,525 @@
+//! The HAFO G1 training environment: a batch of Unitree G1 29-DoF robots in hafo-dynamics' contact simulation,
+//! with the paper's observations (Table A.1), dual-agent actions (lower 15 + upper 14 with a bounded residual
+//! around a progressively imitated arm reference), FALCON's commands, resets and terminations, the pelvis
+//! spring-damper, hand loads and pushes under a per-environment force curriculum, Table D.4's domain
+//! randomisation and hafo-rewards' per-agent rewards. It implements [`hafo_ppo::VecEnv`].
+//!
+//! ## Observations
+//! One 111-dim group `actor`, read by both actors ([`layout`] gives the offsets):
+//! base angular velocity × 0.25 (3), projected gravity (3), commands vx, vy, yaw rate, stand flag (4; the flag is
+//! 1 when standing, and then the velocities are 0), the upper reference arm angles `ref_α` (14), joint positions
+//! − default (29), joint velocities × 0.05 (29), previous whole-body actions (29). The privileged `critic` group
+//! (123) appends the base linear velocity × 2 (3), the pelvis spring force (3) and both hand forces (3 + 3), all
+//! in the base frame and × 0.1. Every entry is clipped to ±100. Joint order: the robot's `lower` group (12 legs,
+//! 3 waist) then its `upper` group (7 left arm, 7 right arm).
+//!
+//! ## Actions
+//! The joint action is `[lower 15 | upper 14]`, clipped to ±100. Lower targets are `q_default + 0.25·a`; upper
+//! targets are `ref_α + clamp(0.25·a, −Δ, Δ)` with Δ = [`HafoEnvConfig::upper_residual_limit`] (HAFO gives no
+//! value; 0.5 rad is our assumption). `ref_α = q₀ + α(q_ref − q₀)` where `q₀` is the measured arm and α ramps from
+//! 0 to 1 over the first [`ImitationConfig::ramp_s`] seconds of each episode (progressive imitation; the ramp shape
+//! is ours). The PD law `τ = kp(q* − q) − kd q̇` runs at every physics step with the robot crate's RL gains, torques
+//! clipped at effort × 0.9.
+//!
+//! ## Arm references
+//! No motion-capture data is available offline: each episode draws smooth random arm trajectories inside the joint
+//! limits (sums of random sinusoids, seeded per environment), see [`reference`].
+//!
+//! ## Failures
+//! A simulation [`StepError`](hafo_dynamics::sim::StepError) (or a force/reward model rejecting a non-finite
+//! state) ends that environment's episode as a failure, resets it, and counts it
+//! ([`HafoG1Env::sim_error_count`] and the `sim_error` episode metric); it never panics.
+//!
+//! ```
+//! use hafo::env::{HafoEnvConfig, HafoG1Env, ACTOR_OBS_DIM, CRITIC_OBS_DIM};
+//! use hafo_ppo::{StepBuffers, VecEnv};
+//!
+//! let cfg = HafoEnvConfig { num_envs: 2, ..Default::default() };
+//! let mut env = HafoG1Env::new(cfg)?;
+//! let spec = env.spec().clone();
+//! assert_eq!((spec.obs_groups[0].dim, spec.obs_groups[1].dim), (ACTOR_OBS_DIM, CRITIC_OBS_DIM));
+//! assert_eq!((spec.agents[0].action_dim, spec.agents[1].action_dim), (15, 14));
+//! let mut out = StepBuffers::new(&spec);
+//! env.reset(&mut out)?;
+//! env.step(&vec![0.0; 2 * 29], &mut out)?;
+//! assert!(out.rewards[0].iter().chain(&out.rewards[1]).all(|r| r.is_finite()));
+//! # Ok::<(), hafo::HafoError>(())
+//! ```
+
+// Index loops over joints mirror the per-joint formulas.
+#![allow(clippy::needless_range_loop)]
+
+pub mod config;
+pub mod reference;
+pub mod robot;
+mod state;
+
+use hafo_forces::{env_seed, ForceCurriculum};
+use hafo_ppo::{AgentSpec, EnvSpec, ObsGroupSpec, StepBuffers, VecEnv};
+use hafo_rewards::RewardModel;
+use rayon::prelude::*;
+
+pub use config::{
+    CommandConfig, ForceSetup, HafoEnvConfig, ImitationConfig, ObsScales, RandomizationConfig,
+    ReferenceConfig, ResetConfig, TerminationConfig,
+};
+pub use robot::{RobotLayout, NUM_JOINTS, NUM_LOWER, NUM_UPPER};
+
+use crate::error::HafoError;
+use state::EnvState;
+
+/// Offsets of the observation blocks.
+pub mod layout {
+    /// Base angular velocity × 0.25 (3).
+    pub const ANG_VEL: usize = 0;
+    /// Projected gravity (3).
+    pub const GRAVITY: usize = 3;
+    /// Commands vx, vy, yaw rate, stand flag (4).
+    pub const COMMANDS: usize = 6;
+    /// Upper reference arm angles ref_α (14).
+    pub const UPPER_REF: usize = 10;
+    /// Joint positions − default (29).
+    pub const DOF_POS: usize = 24;
+    /// Joint velocities × 0.05 (29).
+    pub const DOF_VEL: usize = 53;
+    /// Previous whole-body actions (29).
+    pub const ACTIONS: usize = 82;
+    /// Critic only: base linear velocity × 2 (3).
+    pub const LIN_VEL: usize = 111;
+    /// Critic only: pelvis spring-damper force, base frame × 0.1 (3).
+    pub const SPRING_FORCE: usize = 114;
+    /// Critic only: left hand force, base frame × 0.1 (3).
+    pub const LEFT_HAND_FORCE: usize = 117;
+    /// Critic only: right hand force, base frame × 0.1 (3).
+    pub const RIGHT_HAND_FORCE: usize = 120;
+}
+
+/// Width of the shared actor observation (Table A.1's "whole" column).
+pub const ACTOR_OBS_DIM: usize = 111;
+/// Width of the privileged critic observation.
+pub const CRITIC_OBS_DIM: usize = 123;
+
+/// Names of the per-episode metrics, in [`EnvSpec::episode_metrics`] order.
+pub const EPISODE_METRICS: [&str; 6] = [
+    "episode_length",
+    "episode_reward_lower",
+    "episode_reward_upper",
+    "force_level",
+    "spring_on_fraction",
+    "sim_error",
+];
+
+/// Shared, immutable context of a step.
+pub(crate) struct Context<'a> {
+    pub cfg: &'a HafoEnvConfig,
+    pub layout: &'a RobotLayout,
+    pub rewards: &'a RewardModel,
+}
+
+/// A batch of HAFO G1 environments (see the module docs).
+pub struct HafoG1Env {
+    cfg: HafoEnvConfig,
+    spec: EnvSpec,
+    layout: RobotLayout,
+    rewards: RewardModel,
+    curriculum: ForceCurriculum,
+    envs: Vec<EnvState>,
+    pool: Option<rayon::ThreadPool>,
+    sim_errors: u64,
+    last_failure: Option<String>,
+    first_reset: bool,
+}
+
+impl std::fmt::Debug for HafoG1Env {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("HafoG1Env")
+            .field("num_envs", &self.envs.len())
+            .field("sim_errors", &self.sim_errors)
+            .finish_non_exhaustive()
+    }
+}
+
+fn feature_names(critic: bool) -> Vec<String> {
+    let mut v = Vec::new();
+    for a in ["x", "y", "z"] {
+        v.push(format!("base_ang_vel_{a}"));
+    }
+    for a in ["x", "y", "z"] {
+        v.push(format!("projected_gravity_{a}"));
+    }
+    for c in ["cmd_vx", "cmd_vy", "cmd_yaw_rate", "cmd_stand"] {
+        v.push(c.into());
+    }
+    for i in 0..NUM_UPPER {
+        v.push(format!("upper_ref_{i}"));
+    }
+    for i in 0..NUM_JOINTS {
+        v.push(format!("dof_pos_{i}"));
+    }
+    for i in 0..NUM_JOINTS {
+        v.push(format!("dof_vel_{i}"));
+    }
+    for i in 0..NUM_JOINTS {
+        v.push(format!("last_action_{i}"));
+    }
+    if critic {
+        for g in [
+            "base_lin_vel",
+            "spring_force",
+            "left_hand_force",
+            "right_hand_force",
+        ] {
+            for a in ["x", "y", "z"] {
+                v.push(format!("{g}_{a}"));
+            }
+        }
+    }
+    v
+}
+
+impl HafoG1Env {
+    /// Builds the robot, the per-environment simulations and the force and reward models.
+    ///
+    /// # Errors
+    /// An invalid configuration, or a robot/simulation/force/reward build failure.
+    pub fn new(cfg: HafoEnvConfig) -> Result<Self, HafoError> {
+        cfg.validate()?;
+        let spec_robot = hafo_robots::g1_29dof_with(&hafo_robots::LoadOptions::default())?;
+        let n = cfg.num_envs;
+        let dr_seeds: Vec<u64> = (0..n).map(|i| env_seed(cfg.seed ^ 0xD0_4A11, i)).collect();
+        let models = robot::build_models(&spec_robot, &cfg, &dr_seeds)?;
+        let layout = RobotLayout::new(&spec_robot, &models[0], cfg.effort_scale)?;
+        let rewards = RewardModel::new(cfg.rewards.clone())?;
+        let curriculum = ForceCurriculum::new(cfg.forces.curriculum, n)?;
+        let envs = models
+            .into_iter()
+            .enumerate()
+            .map(|(i, sm)| EnvState::new(i, sm, &cfg, &layout))
+            .collect::<Result<Vec<_>, _>>()?;
+        let pool = if cfg.threads > 0 {
+            Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(cfg.threads)
+                    .build()
+                    .map_err(|e| HafoError::ThreadPool(e.to_string()))?,
+            )
+        } else {
+            None
+        };
+        let mut action_names = layout.names.clone();
+        action_names
+            .iter_mut()
+            .for_each(|s| *s = s.trim_end_matches("_joint").to_string());
+        let spec = EnvSpec {
+            num_envs: n,
+            obs_groups: vec![
+                ObsGroupSpec {
+                    name: "actor".into(),
+                    dim: ACTOR_OBS_DIM,
+                    feature_names: feature_names(false),
+                },
+                ObsGroupSpec {
+                    name: "critic".into(),
+                    dim: CRITIC_OBS_DIM,
+                    feature_names: feature_names(true),
+                },
+            ],
+            agents: vec![
+                AgentSpec {
+                    name: "lower_body".into(),
+                    actor_obs: 0,
+                    critic_obs: 1,
+                    action_start: 0,
+                    action_dim: NUM_LOWER,
+                },
+                AgentSpec {
+                    name: "upper_body".into(),
+                    actor_obs: 0,
+                    critic_obs: 1,
+                    action_start: NUM_LOWER,
+                    action_dim: NUM_UPPER,
+                },
+            ],
+            num_actions: NUM_JOINTS,
+            action_names,
+            episode_metrics: EPISODE_METRICS.iter().map(|s| s.to_string()).collect(),
+        };
+        Ok(Self {
+            cfg,
+            spec,
+            layout,
+            rewards,
+            curriculum,
+            envs,
+            pool,
+            sim_errors: 0,
+            last_failure: None,
+            first_reset: true,
+        })
+    }
+
+    /// The configuration.
+    #[must_use]
+    pub fn config(&self) -> &HafoEnvConfig {
+        &self.cfg
+    }
+
+    /// Joint order, limits, gains and bodies.
+    #[must_use]
+    pub fn layout(&self) -> &RobotLayout {
+        &self.layout
+    }
+
+    /// The force curriculum (one level per environment).
+    #[must_use]
+    pub fn curriculum(&self) -> &ForceCurriculum {
+        &self.curriculum
+    }
+
+    /// Number of environment steps that failed (simulation or force/reward model error) and were reset.
+    #[must_use]
+    pub fn sim_error_count(&self) -> u64 {
+        self.sim_errors
+    }
+
+    /// Message of the most recent failure, if any.
+    #[must_use]
+    pub fn last_failure(&self) -> Option<&str> {
+        self.last_failure.as_deref()
+    }
+
+    fn env(&self, i: usize) -> Result<&EnvState, HafoError> {
+        self.envs.get(i).ok_or(HafoError::BadEnvIndex {
+            index: i,
+            num_envs: self.envs.len(),
+        })
+    }
+
+    /// The last observations of environment `i` (actor 111, critic 123).
+    ///
+    /// # Errors
+    /// [`HafoError::BadEnvIndex`].
+    pub fn observation(&self, i: usize) -> Result<(&[f32], &[f32]), HafoError> {
+        let e = self.env(i)?;
+        Ok((&e.obs_actor, &e.obs_critic))
+    }
+
+    /// PD targets of environment `i` at its last step, in the environment's joint order.
+    ///
+    /// # Errors
+    /// [`HafoError::BadEnvIndex`].
+    pub fn joint_targets(&self, i: usize) -> Result<&[f64], HafoError> {
+        Ok(&self.env(i)?.targets)
+    }
+
+    /// The upper reference `ref_α` the last step's upper targets were built around.
+    ///
+    /// # Errors
+    /// [`HafoError::BadEnvIndex`].
+    pub fn applied_upper_reference(&self, i: usize) -> Result<&[f64], HafoError> {
+        Ok(&self.env(i)?.applied_reference)
+    }
+
+    /// Rewards (lower, upper) of environment `i` at its last step.
+    ///
+    /// # Errors
+    /// [`HafoError::BadEnvIndex`].
+    pub fn last_rewards(&self, i: usize) -> Result<(f64, f64), HafoError> {
+        Ok(self.env(i)?.last_reward)
+    }
+
+    /// Current command of environment `i`: (vx, vy, yaw rate, stand flag).
+    ///
+    /// # Errors
+    /// [`HafoError::BadEnvIndex`].
+    pub fn command(&self, i: usize) -> Result<[f64; 4], HafoError> {
+        Ok(self.env(i)?.command_vector())
+    }
+
+    /// Generalised position and velocity of environment `i` (Pinocchio convention).
+    ///
+    /// # Errors
+    /// [`HafoError::BadEnvIndex`].
+    pub fn robot_state(&self, i: usize) -> Result<(&[f64], &[f64]), HafoError> {
+        let e = self.env(i)?;
+        Ok((e.sd.q.as_slice(), e.sd.v.as_slice()))
+    }
+
+    /// Overwrites environment `i`'s robot state and recomputes its observations (for tests and evaluation
+    /// scenarios; the episode clock and commands are kept).
+    ///
+    /// # Errors
+    /// Wrong lengths, non-finite values or a bad index.
+    pub fn set_robot_state(&mut self, i: usize, q: &[f64], v: &[f64]) -> Result<(), HafoError> {
+        let (nq, nv) = (self.layout.nq, self.layout.nv);
+        if q.len() != nq {
+            return Err(HafoError::BadLength {
+                what: "q",
+                got: q.len(),
+                expected: nq,
+            });
+        }
+        if v.len() != nv {
+            return Err(HafoError::BadLength {
+                what: "v",
+                got: v.len(),
+                expected: nv,
+            });
+        }
+        if let Some(x) = q.iter().chain(v).find(|x| !x.is_finite()) {
+            return Err(HafoError::InvalidConfig {
+                field: "robot state",
+                value: x.to_string(),
+                reason: "q and v must be finite",
+            });
+        }
+        let num_envs = self.envs.len();
+        let ctx = Context {
+            cfg: &self.cfg,
+            layout: &self.layout,
+            rewards: &self.rewards,
+        };
+        let e = self
+            .envs
+            .get_mut(i)
+            .ok_or(HafoError::BadEnvIndex { index: i, num_envs })?;
+        e.sd.q.as_mut_slice().copy_from_slice(q);
+        e.sd.v.as_mut_slice().copy_from_slice(v);
+        e.observe(&ctx);
+        Ok(())
+    }
+
+    /// Runs `f` on the configured pool (or rayon's global one).
+    fn install<R: Send>(pool: &Option<rayon::ThreadPool>, f: impl FnOnce() -> R + Send) -> R {
+        match pool {
+            Some(p) => p.install(f),
+            None => f(),
+        }
+    }
+
+    /// Copies every environment's observations into the trainer's buffers.
+    fn write_obs(&self, out: &mut StepBuffers) {
+        for (i, e) in self.envs.iter().enumerate() {
+            out.obs[0][i * ACTOR_OBS_DIM..(i + 1) * ACTOR_OBS_DIM].copy_from_slice(&e.obs_actor);
+            out.obs[1][i * CRITIC_OBS_DIM..(i + 1) * CRITIC_OBS_DIM].copy_from_slice(&e.obs_critic);
+        }
+    }
+
+    fn check_buffers(&self, out: &StepBuffers) -> Result<(), HafoError> {
+        let n = self.envs.len();
+        let ok = out.obs.len() == 2
+            && out.obs[0].len() == n * ACTOR_OBS_DIM
+            && out.obs[1].len() == n * CRITIC_OBS_DIM
+            && out.rewards.len() == 2
+            && out.rewards.iter().all(|r| r.len() == n)
+            && out.dones.len() == n
+            && out.time_outs.len() == n
+            && out.metric_sums.len() == EPISODE_METRICS.len()
+            && out.metric_counts.len() == EPISODE_METRICS.len();
+        if ok {
+            Ok(())
+        } else {
+            Err(HafoError::BadLength {
+                what: "step buffers (build them with StepBuffers::new(env.spec()))",
+                got: out.dones.len(),
+                expected: n,
+            })
+        }
+    }
+}
+
+impl VecEnv for HafoG1Env {
+    type Error = HafoError;
+
+    fn spec(&self) -> &EnvSpec {
+        &self.spec
+    }
+
+    fn reset(&mut self, out: &mut StepBuffers) -> Result<(), HafoError> {
+        self.check_buffers(out)?;
+        let random_len = self.first_reset && self.cfg.random_initial_episode_length;
+        self.first_reset = false;
+        let levels = self.curriculum.levels().to_vec();
+        let ctx = Context {
+            cfg: &self.cfg,
+            layout: &self.layout,
+            rewards: &self.rewards,
+        };
+        let envs = &mut self.envs;
+        Self::install(&self.pool, || {
+            envs.par_iter_mut().for_each(|e| {
+                e.reset(&ctx, levels[e.index], random_len);
+                e.observe(&ctx);
+            });
+        });
+        self.write_obs(out);
+        out.rewards.iter_mut().for_each(|r| r.fill(0.0));
+        out.dones.fill(false);
+        out.time_outs.fill(false);
+        Ok(())
+    }
+
+    fn step(&mut self, actions: &[f32], out: &mut StepBuffers) -> Result<(), HafoError> {
+        self.check_buffers(out)?;
+        let n = self.envs.len();
+        if actions.len() != n * NUM_JOINTS {
+            return Err(HafoError::BadLength {
+                what: "actions",
+                got: actions.len(),
+                expected: n * NUM_JOINTS,
+            });
+        }
+        let ctx = Context {
+            cfg: &self.cfg,
+            layout: &self.layout,
+            rewards: &self.rewards,
+        };
+        // Physics, forces and rewards, in parallel over environments.
+        let envs = &mut self.envs;
+        Self::install(&self.pool, || {
+            envs.par_iter_mut()
+                .zip(actions.par_chunks_exact(NUM_JOINTS))
+                .for_each(|(e, a)| e.policy_step(&ctx, a));
+        });
+        // Outputs, episode metrics and the curriculum, in environment order.
+        for (i, e) in self.envs.iter_mut().enumerate() {
+            out.rewards[0][i] = e.last_reward.0 as f32;
+            out.rewards[1][i] = e.last_reward.1 as f32;
+            out.dones[i] = e.done;
+            out.time_outs[i] = e.time_out;
+            if let Some(msg) = e.failure.take() {
+                self.sim_errors += 1;
+                self.last_failure = Some(msg);
+            }
+            if e.done {
+                let len = e.episode_steps as f64;
+                let values = [
+                    len,
+                    e.episode_reward.0,
+                    e.episode_reward.1,
+                    e.level,
+                    e.spring_on_steps as f64 / (e.steps_this_episode.max(1)) as f64,
+                    if e.failed { 1.0 } else { 0.0 },
+                ];
+                for (k, v) in values.iter().enumerate() {
+                    out.metric_sums[k] += v;
+                    out.metric_counts[k] += 1;
+                }
+                self.curriculum.on_episode_end(i, len)?;
+            }
+        }
+        // Reset the finished environments and observe all.
+        let levels = self.curriculum.levels().to_vec();
+        let envs = &mut self.envs;
+        Self::install(&self.pool, || {
+            envs.par_iter_mut().for_each(|e| {
+                if e.done {
+                    e.reset(&ctx, levels[e.index], false);
+                }
+                e.observe(&ctx);
+            });
+        });
+        self.write_obs(out);
+        Ok(())
+    }
+}

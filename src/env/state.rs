@@ -1,0 +1,591 @@
+//! One environment: its simulation, random streams, commands, reference, forces and reward bookkeeping.
+
+use std::sync::Arc;
+
+use hafo_dynamics::sim::{readout, step, SimData, SimModel};
+use hafo_dynamics::BodyId;
+use hafo_forces::{
+    env_seed, Activation, AnchorSchedule, ArmLimits, BodyState, HandInput, HandLoads,
+    ScheduleSampler, SpringDamper, VelocityPush,
+};
+use hafo_rewards::{AirTimeTracker, RewardSnapshot};
+use nalgebra::{Rotation3, UnitQuaternion, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::reference::ArmReference;
+use super::robot::{uniform, NUM_JOINTS, NUM_LOWER, NUM_UPPER};
+use super::{layout as ix, Context, ACTOR_OBS_DIM, CRITIC_OBS_DIM};
+use crate::error::HafoError;
+
+/// Observation clip (FALCON `clip_observations`).
+const OBS_CLIP: f32 = 100.0;
+/// Foot points (foot-body frame) whose left/right distances feed the feet-parallel term: heel, ankle, toe.
+const FOOT_POINTS: [[f64; 3]; 3] = [[-0.05, 0.0, -0.03], [0.0, 0.0, 0.0], [0.12, 0.0, -0.03]];
+
+/// The state of one environment.
+pub(crate) struct EnvState {
+    /// Index in the batch.
+    pub index: usize,
+    sm: Arc<SimModel>,
+    /// Simulation state and buffers.
+    pub sd: SimData,
+    rng: ChaCha8Rng,
+    // Commands.
+    command: [f64; 3],
+    stand: bool,
+    // Reference and actions.
+    reference: ArmReference,
+    ref_raw: [f64; NUM_UPPER],
+    ref_alpha: [f64; NUM_UPPER],
+    /// The `ref_α` the last targets were built around.
+    pub applied_reference: [f64; NUM_UPPER],
+    actions: [f64; NUM_JOINTS],
+    last_actions: [f64; NUM_JOINTS],
+    /// PD targets of the last step.
+    pub targets: [f64; NUM_JOINTS],
+    delay: bool,
+    // Episode clock.
+    time: f64,
+    /// Policy steps of the current episode (including a random initial offset).
+    pub episode_steps: u64,
+    /// Policy steps actually simulated this episode.
+    pub steps_this_episode: u64,
+    // Forces.
+    /// Curriculum level of the current episode.
+    pub level: f64,
+    spring: SpringDamper,
+    sampler: ScheduleSampler,
+    schedule: AnchorSchedule,
+    schedule_t: f64,
+    activation: Activation,
+    hands: HandLoads,
+    push: VelocityPush,
+    spring_force: Vector3<f64>,
+    hand_forces: [Vector3<f64>; 2],
+    /// Policy steps this episode with the spring force on.
+    pub spring_on_steps: u64,
+    // Rewards.
+    air: AirTimeTracker,
+    snap: RewardSnapshot,
+    prev_dof_vel: [f64; NUM_JOINTS],
+    /// Rewards (lower, upper) of the last step.
+    pub last_reward: (f64, f64),
+    /// Summed rewards of the current episode.
+    pub episode_reward: (f64, f64),
+    // Step outcome.
+    /// The last step ended the episode.
+    pub done: bool,
+    /// ... by its time limit.
+    pub time_out: bool,
+    /// ... by a simulation or model failure.
+    pub failed: bool,
+    /// Message of a failure in the last step (taken by the batch for counting).
+    pub failure: Option<String>,
+    /// Observations after the last step or reset.
+    pub obs_actor: Vec<f32>,
+    /// Privileged observations.
+    pub obs_critic: Vec<f32>,
+}
+
+/// World pose and twist of a frame rigidly attached to `body` at `placement`.
+fn frame_state(sd: &SimData, body: BodyId, placement: &hafo_dynamics::SE3) -> BodyState {
+    let pose = readout::body_pose(sd, body).compose(placement);
+    let p = pose.translation;
+    let (_, w) = readout::body_twist(sd, body);
+    let v = readout::point_velocity(sd, body, &p).unwrap_or_else(Vector3::zeros);
+    BodyState {
+        position: p,
+        orientation: UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
+            pose.rotation,
+        )),
+        linear_velocity: v,
+        angular_velocity: w,
+    }
+}
+
+fn clip_obs(x: f64) -> f32 {
+    (x as f32).clamp(-OBS_CLIP, OBS_CLIP)
+}
+
+impl EnvState {
+    /// A new environment (not yet reset).
+    pub fn new(
+        index: usize,
+        sm: Arc<SimModel>,
+        cfg: &super::HafoEnvConfig,
+        layout: &super::RobotLayout,
+    ) -> Result<Self, HafoError> {
+        let seed = |k: u64| env_seed(cfg.seed.wrapping_add(k.wrapping_mul(0x9E37_79B9)), index);
+        let f = &cfg.forces;
+        let sd = SimData::new(&sm);
+        let mut snap = RewardSnapshot::standing(NUM_LOWER, NUM_UPPER);
+        snap.dt = cfg.policy_dt();
+        snap.base_height_target = cfg.base_height_target;
+        snap.default_dof_pos = layout.default.clone();
+        snap.torque_limits = layout.torque_limit.clone();
+        snap.dof_pos_limits_low = layout.lower.clone();
+        snap.dof_pos_limits_high = layout.upper.clone();
+        snap.left_foot_points = vec![[0.0; 3]; FOOT_POINTS.len()];
+        snap.right_foot_points = vec![[0.0; 3]; FOOT_POINTS.len()];
+        let mut rng = ChaCha8Rng::seed_from_u64(seed(1));
+        let reference = ArmReference::sample(
+            &cfg.reference,
+            &layout.default[NUM_LOWER..],
+            &layout.lower[NUM_LOWER..],
+            &layout.upper[NUM_LOWER..],
+            &mut rng,
+        );
+        let mut sampler = ScheduleSampler::new(cfg.forces.suspension, seed(2))?;
+        let schedule = sampler.sample(Vector3::new(0.0, 0.0, layout.base_height), 0.0)?;
+        Ok(Self {
+            index,
+            sd,
+            sm,
+            rng,
+            command: [0.0; 3],
+            stand: true,
+            reference,
+            ref_raw: [0.0; NUM_UPPER],
+            ref_alpha: [0.0; NUM_UPPER],
+            applied_reference: [0.0; NUM_UPPER],
+            actions: [0.0; NUM_JOINTS],
+            last_actions: [0.0; NUM_JOINTS],
+            targets: [0.0; NUM_JOINTS],
+            delay: false,
+            time: 0.0,
+            episode_steps: 0,
+            steps_this_episode: 0,
+            level: cfg.forces.curriculum.initial_level,
+            spring: SpringDamper::new(f.spring)?,
+            sampler,
+            schedule,
+            schedule_t: 0.0,
+            activation: Activation::new(f.activation, seed(3))?,
+            hands: HandLoads::new(f.hand_loads, 2, seed(4))?,
+            push: VelocityPush::new(f.push, seed(5))?,
+            spring_force: Vector3::zeros(),
+            hand_forces: [Vector3::zeros(); 2],
+            spring_on_steps: 0,
+            air: AirTimeTracker::new(2, 1.0),
+            snap,
+            prev_dof_vel: [0.0; NUM_JOINTS],
+            last_reward: (0.0, 0.0),
+            episode_reward: (0.0, 0.0),
+            done: false,
+            time_out: false,
+            failed: false,
+            failure: None,
+            obs_actor: vec![0.0; ACTOR_OBS_DIM],
+            obs_critic: vec![0.0; CRITIC_OBS_DIM],
+        })
+    }
+
+    /// (vx, vy, yaw rate, stand flag).
+    pub fn command_vector(&self) -> [f64; 4] {
+        [
+            self.command[0],
+            self.command[1],
+            self.command[2],
+            if self.stand { 1.0 } else { 0.0 },
+        ]
+    }
+
+    /// Draws a new command: stand with probability p (all zero), else uniform velocities with small planar
+    /// commands zeroed.
+    fn sample_command(&mut self, ctx: &Context) {
+        let c = &ctx.cfg.commands;
+        self.stand = self.rng.random_bool(c.stand_probability);
+        let vx = uniform(&mut self.rng, c.lin_vel_x);
+        let vy = uniform(&mut self.rng, c.lin_vel_y);
+        let wz = uniform(&mut self.rng, c.yaw_rate);
+        self.command = if self.stand {
+            [0.0; 3]
+        } else if vx.hypot(vy) < c.small_command_threshold {
+            [0.0, 0.0, wz]
+        } else {
+            [vx, vy, wz]
+        };
+    }
+
+    /// Progressive-imitation gain α at the current episode time.
+    fn alpha(&self, ctx: &Context) -> f64 {
+        let im = &ctx.cfg.imitation;
+        if im.ramp_s <= 0.0 {
+            1.0
+        } else {
+            (im.initial_alpha + (1.0 - im.initial_alpha) * self.time / im.ramp_s).min(1.0)
+        }
+    }
+
+    /// Starts a new episode at curriculum level `level`.
+    pub fn reset(&mut self, ctx: &Context, level: f64, random_length: bool) {
+        let (cfg, lay) = (ctx.cfg, ctx.layout);
+        let max = cfg.max_episode_steps();
+        // Domain randomisation drawn per episode: PD gain scales and the control delay.
+        let (kp_s, kd_s) = if cfg.randomization.enabled {
+            (
+                uniform(&mut self.rng, cfg.randomization.gain_scale),
+                uniform(&mut self.rng, cfg.randomization.gain_scale),
+            )
+        } else {
+            (1.0, 1.0)
+        };
+        self.delay =
+            cfg.randomization.enabled && self.rng.random_bool(cfg.randomization.delay_probability);
+        for i in 0..NUM_JOINTS {
+            let a = lay.actuator[i];
+            self.sd.pd.kp[a] = lay.kp[i] * kp_s;
+            self.sd.pd.kd[a] = lay.kd[i] * kd_s;
+            self.sd.pd.v_target[a] = 0.0;
+            self.sd.pd.tau_ff[a] = 0.0;
+        }
+        // A new arm reference, then the robot: lower joints default × U(scale), arms on the reference.
+        self.reference = ArmReference::sample(
+            &cfg.reference,
+            &lay.default[NUM_LOWER..],
+            &lay.lower[NUM_LOWER..],
+            &lay.upper[NUM_LOWER..],
+            &mut self.rng,
+        );
+        let mut ref_v = [0.0; NUM_UPPER];
+        self.reference.position(0.0, &mut self.ref_raw);
+        self.reference.velocity(0.0, &mut ref_v);
+        let q = &mut self.sd.q;
+        let v = &mut self.sd.v;
+        q.fill(0.0);
+        v.fill(0.0);
+        q[2] = lay.base_height;
+        q[6] = 1.0;
+        for i in 0..NUM_JOINTS {
+            let qi = if i < NUM_LOWER {
+                lay.default[i] * uniform(&mut self.rng, cfg.reset.lower_dof_scale)
+            } else {
+                v[lay.idx_v[i]] = ref_v[i - NUM_LOWER];
+                self.ref_raw[i - NUM_LOWER]
+            };
+            q[lay.idx_q[i]] = qi.clamp(lay.lower[i], lay.upper[i]);
+        }
+        let r = cfg.reset.root_velocity;
+        for k in 0..6 {
+            v[k] = uniform(&mut self.rng, (-r, r));
+        }
+        self.sd.time = 0.0;
+        self.sd.clear_external_wrenches();
+        // Commands, clocks, actions.
+        self.sample_command(ctx);
+        self.time = 0.0;
+        self.episode_steps = if random_length {
+            self.rng.random_range(0..max)
+        } else {
+            0
+        };
+        self.steps_this_episode = 0;
+        self.actions = [0.0; NUM_JOINTS];
+        self.last_actions = [0.0; NUM_JOINTS];
+        // Forces at the new level; the suspension starts at the pelvis.
+        self.level = level;
+        self.hands.reset();
+        self.activation.reset();
+        self.push.reset();
+        let start = Vector3::new(0.0, 0.0, lay.base_height);
+        if let Ok(s) = self.sampler.sample(start, level) {
+            self.schedule = s;
+        }
+        self.schedule_t = 0.0;
+        self.spring_force = Vector3::zeros();
+        self.hand_forces = [Vector3::zeros(); 2];
+        self.spring_on_steps = 0;
+        // Reward bookkeeping.
+        self.air.reset();
+        for i in 0..NUM_JOINTS {
+            self.prev_dof_vel[i] = self.sd.v[lay.idx_v[i]];
+        }
+        self.episode_reward = (0.0, 0.0);
+    }
+
+    /// Computes the forces of this policy step and writes them into the simulation (spring and hand loads as
+    /// external wrenches held over the substeps; a push as an instantaneous change of the base twist).
+    fn apply_forces(&mut self, ctx: &Context, dt: f64) -> Result<(), hafo_forces::ForceError> {
+        let (f, lay) = (&ctx.cfg.forces, ctx.layout);
+        self.sd.clear_external_wrenches();
+        let imu = readout::imu(&self.sm, &self.sd);
+        let pelvis = frame_state(&self.sd, lay.pelvis, &hafo_dynamics::SE3::identity());
+        // Pelvis spring-damper on its suspension schedule, gated on/off; a finished schedule is redrawn from
+        // the current pelvis position.
+        self.spring_force = Vector3::zeros();
+        if f.spring_enabled {
+            if self.schedule_t > self.schedule.total_duration() {
+                self.schedule = self.sampler.sample(pelvis.position, self.level)?;
+                self.schedule_t = 0.0;
+            }
+            let gain = self.activation.step(dt)?;
+            let target = self.schedule.at(self.schedule_t)?;
+            self.schedule_t += dt;
+            let out = self.spring.evaluate(&pelvis, &target)?;
+            let w = out.wrench.scaled(gain);
+            self.spring_force = w.force;
+            if w.force.norm() > 0.0 {
+                self.spring_on_steps += 1;
+                let _ = self
+                    .sd
+                    .set_external_wrench(lay.pelvis, w.force, w.torque, w.point);
+            }
+        }
+        // Hand loads bounded by each arm's Jacobian and torque limits.
+        self.hand_forces = [Vector3::zeros(); 2];
+        if f.hand_loads_enabled {
+            let mut jac = [[0.0; 21]; 2];
+            let mut states = [BodyState::default(); 2];
+            for side in 0..2 {
+                states[side] =
+                    frame_state(&self.sd, lay.hand_body[side], &lay.hand_placement[side]);
+                let p = states[side].position;
+                for (j, &k) in lay.arm_dofs[side].iter().enumerate() {
+                    let col = self.sd.data.joint_jacobians.column(k);
+                    let lin = Vector3::new(col[0], col[1], col[2]);
+                    let ang = Vector3::new(col[3], col[4], col[5]);
+                    let vp = lin + ang.cross(&p);
+                    for r in 0..3 {
+                        jac[side][r * 7 + j] = vp[r];
+                    }
+                }
+            }
+            let inputs = [
+                HandInput {
+                    body: states[0],
+                    arm: Some(ArmLimits::row_major(&jac[0], &lay.arm_effort[0])),
+                },
+                HandInput {
+                    body: states[1],
+                    arm: Some(ArmLimits::row_major(&jac[1], &lay.arm_effort[1])),
+                },
+            ];
+            let walk = if self.stand {
+                None
+            } else {
+                Some(imu.orientation * Vector3::new(self.command[0], self.command[1], 0.0))
+            };
+            let wr = self.hands.step(dt, self.level, walk, &inputs)?;
+            for side in 0..2 {
+                self.hand_forces[side] = wr[side].force;
+                let _ = self.sd.set_external_wrench(
+                    lay.hand_body[side],
+                    wr[side].force,
+                    wr[side].torque,
+                    wr[side].point,
+                );
+            }
+        }
+        // Velocity pushes change the base twist (world Δ rotated into the base frame).
+        if f.push_enabled {
+            if let Some(dv) = self.push.step(dt, self.level, &pelvis)? {
+                let dl = imu.orientation.inverse_transform_vector(&dv.linear);
+                let da = imu.orientation.inverse_transform_vector(&dv.angular);
+                for k in 0..3 {
+                    self.sd.v[k] += dl[k];
+                    self.sd.v[3 + k] += da[k];
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// One policy step: targets from the actions, forces, `decimation` physics steps, termination and rewards.
+    /// Failures are recorded in `failure`/`failed`, never returned.
+    pub fn policy_step(&mut self, ctx: &Context, actions: &[f32]) {
+        let (cfg, lay) = (ctx.cfg, ctx.layout);
+        let dt = cfg.policy_dt();
+        self.failed = false;
+        self.failure = None;
+        // Clip the actions (a non-finite action becomes 0); a delayed environment acts on the previous ones.
+        self.last_actions = self.actions;
+        for (a, &x) in self.actions.iter_mut().zip(actions) {
+            let x = f64::from(x);
+            *a = if x.is_finite() {
+                x.clamp(-cfg.action_clip, cfg.action_clip)
+            } else {
+                0.0
+            };
+        }
+        let applied = if self.delay {
+            self.last_actions
+        } else {
+            self.actions
+        };
+        // PD targets: lower = default + s·a; upper = ref_α + clamp(s·a, ±Δ).
+        let delta = cfg.upper_residual_limit;
+        self.applied_reference = self.ref_alpha;
+        for i in 0..NUM_JOINTS {
+            let off = cfg.action_scale * applied[i];
+            self.targets[i] = if i < NUM_LOWER {
+                lay.default[i] + off
+            } else {
+                self.ref_alpha[i - NUM_LOWER] + off.clamp(-delta, delta)
+            };
+            self.sd.pd.q_target[lay.actuator[i]] = self.targets[i];
+        }
+        // Forces (kinematics are current from the last observation).
+        if let Err(e) = self.apply_forces(ctx, dt) {
+            self.fail(format!("env {}: force model: {e}", self.index));
+            return;
+        }
+        // Physics.
+        for _ in 0..cfg.decimation {
+            if let Err(e) = step(&self.sm, &mut self.sd) {
+                self.fail(e.to_string());
+                return;
+            }
+        }
+        self.time += dt;
+        self.episode_steps += 1;
+        self.steps_this_episode += 1;
+        readout::refresh(&self.sm, &mut self.sd);
+        // Terminations and the time-out.
+        let imu = readout::imu(&self.sm, &self.sd);
+        let g = imu.projected_gravity;
+        let t = &cfg.termination;
+        let fell = g.x.abs() > t.max_gravity_xy
+            || g.y.abs() > t.max_gravity_xy
+            || self.sd.q[2] < t.min_base_height;
+        self.time_out = self.episode_steps >= cfg.max_episode_steps();
+        self.done = fell || self.time_out;
+        let terminated = fell && !self.time_out;
+        // Rewards.
+        match self.rewards(ctx, &imu, terminated) {
+            Ok(r) => {
+                self.last_reward = r;
+                self.episode_reward.0 += r.0;
+                self.episode_reward.1 += r.1;
+            }
+            Err(e) => {
+                self.fail(format!("env {}: rewards: {e}", self.index));
+                return;
+            }
+        }
+        // Commands are resampled on schedule.
+        let every = ((cfg.commands.resample_s / dt).round() as u64).max(1);
+        if !self.done && self.steps_this_episode.is_multiple_of(every) {
+            self.sample_command(ctx);
+        }
+    }
+
+    /// Ends the episode as a failure with zero reward.
+    fn fail(&mut self, msg: String) {
+        self.failure = Some(msg);
+        self.failed = true;
+        self.done = true;
+        self.time_out = false;
+        self.last_reward = (0.0, 0.0);
+    }
+
+    /// Fills the reward snapshot and evaluates both agents' rewards.
+    fn rewards(
+        &mut self,
+        ctx: &Context,
+        imu: &readout::Imu,
+        terminated: bool,
+    ) -> Result<(f64, f64), hafo_rewards::RewardError> {
+        let (cfg, lay) = (ctx.cfg, ctx.layout);
+        let dt = cfg.policy_dt();
+        let sd = &self.sd;
+        let s = &mut self.snap;
+        let down = Vector3::new(0.0, 0.0, -1.0);
+        let arr = |v: Vector3<f64>| [v.x, v.y, v.z];
+        s.projected_gravity = arr(imu.projected_gravity);
+        let torso = readout::body_pose(sd, lay.torso);
+        s.torso_projected_gravity = arr(torso.rotation.transpose() * down);
+        s.base_height = sd.q[2];
+        s.base_lin_vel = arr(imu.linear_velocity);
+        s.base_ang_vel = arr(imu.angular_velocity);
+        s.lin_vel_command = [self.command[0], self.command[1]];
+        s.yaw_rate_command = self.command[2];
+        for i in 0..NUM_JOINTS {
+            let (iq, iv) = (lay.idx_q[i], lay.idx_v[i]);
+            s.dof_pos[i] = sd.q[iq];
+            s.dof_vel[i] = sd.v[iv];
+            s.dof_acc[i] = (sd.v[iv] - self.prev_dof_vel[i]) / dt;
+            s.torques[i] = sd.tau_actuator[iv];
+            self.prev_dof_vel[i] = sd.v[iv];
+        }
+        s.upper_dof_targets.copy_from_slice(&self.applied_reference);
+        s.lower_actions.copy_from_slice(&self.actions[..NUM_LOWER]);
+        s.last_lower_actions
+            .copy_from_slice(&self.last_actions[..NUM_LOWER]);
+        s.upper_actions.copy_from_slice(&self.actions[NUM_LOWER..]);
+        s.last_upper_actions
+            .copy_from_slice(&self.last_actions[NUM_LOWER..]);
+        // Feet: orientation, velocity, contact force, points.
+        let mut forces = [[0.0; 3]; 2];
+        for (side, &foot) in lay.feet.iter().enumerate() {
+            let pose = readout::body_pose(sd, foot);
+            s.feet_projected_gravity[side] = arr(pose.rotation.transpose() * down);
+            s.feet_velocities[side] = arr(readout::body_twist(sd, foot).0);
+            forces[side] = arr(readout::contact_force(sd, &[foot]));
+            let pts = if side == 0 {
+                &mut s.left_foot_points
+            } else {
+                &mut s.right_foot_points
+            };
+            for (p, local) in pts.iter_mut().zip(FOOT_POINTS) {
+                *p = arr(pose.rotation * Vector3::from(local) + pose.translation);
+            }
+        }
+        s.feet_contact_forces.copy_from_slice(&forces);
+        self.air.update(&forces, dt)?;
+        s.feet_air_time.copy_from_slice(self.air.air_time());
+        s.feet_first_contact
+            .copy_from_slice(self.air.first_contact());
+        s.spring_force_norm = self.spring_force.norm();
+        s.terminated = terminated;
+        let out = ctx.rewards.evaluate(&s.as_inputs())?;
+        Ok((out.lower, out.upper))
+    }
+
+    /// Recomputes kinematics, the upper reference at the current time and both observation vectors.
+    pub fn observe(&mut self, ctx: &Context) {
+        let (cfg, lay) = (ctx.cfg, ctx.layout);
+        readout::refresh(&self.sm, &mut self.sd);
+        // ref_α = q₀ + α (q_ref − q₀) with q₀ the measured arm.
+        self.reference.position(self.time, &mut self.ref_raw);
+        let alpha = self.alpha(ctx);
+        for k in 0..NUM_UPPER {
+            let q0 = self.sd.q[lay.idx_q[NUM_LOWER + k]];
+            self.ref_alpha[k] = q0 + alpha * (self.ref_raw[k] - q0);
+        }
+        let imu = readout::imu(&self.sm, &self.sd);
+        let sc = &cfg.obs_scales;
+        let cmd = self.command_vector();
+        let o = &mut self.obs_actor;
+        for k in 0..3 {
+            o[ix::ANG_VEL + k] = clip_obs(imu.angular_velocity[k] * sc.ang_vel);
+            o[ix::GRAVITY + k] = clip_obs(imu.projected_gravity[k]);
+        }
+        for (k, c) in cmd.iter().enumerate() {
+            o[ix::COMMANDS + k] = clip_obs(*c);
+        }
+        for k in 0..NUM_UPPER {
+            o[ix::UPPER_REF + k] = clip_obs(self.ref_alpha[k]);
+        }
+        for i in 0..NUM_JOINTS {
+            o[ix::DOF_POS + i] = clip_obs(self.sd.q[lay.idx_q[i]] - lay.default[i]);
+            o[ix::DOF_VEL + i] = clip_obs(self.sd.v[lay.idx_v[i]] * sc.dof_vel);
+            o[ix::ACTIONS + i] = clip_obs(self.actions[i]);
+        }
+        // Critic: the actor terms plus privileged base velocity and forces in the base frame.
+        let c = &mut self.obs_critic;
+        c[..ACTOR_OBS_DIM].copy_from_slice(o);
+        let base = |v: &Vector3<f64>| imu.orientation.inverse_transform_vector(v);
+        let blocks = [
+            (ix::LIN_VEL, imu.linear_velocity * sc.lin_vel),
+            (ix::SPRING_FORCE, base(&self.spring_force) * sc.force),
+            (ix::LEFT_HAND_FORCE, base(&self.hand_forces[0]) * sc.force),
+            (ix::RIGHT_HAND_FORCE, base(&self.hand_forces[1]) * sc.force),
+        ];
+        for (at, v) in blocks {
+            for k in 0..3 {
+                c[at + k] = clip_obs(v[k]);
+            }
+        }
+    }
+}

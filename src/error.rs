@@ -1,0 +1,56 @@
+//! The glue's error type.
+
+use thiserror::Error;
+
+/// Errors of the HAFO environment: bad configuration, failures while building the robot or the simulation,
+/// and buffers of the wrong size. Simulation failures *during* a step are not errors: the environment resets the
+/// failing environment and counts it (see [`crate::env::HafoG1Env::sim_error_count`]).
+#[derive(Debug, Error)]
+pub enum HafoError {
+    /// A configuration value is out of range.
+    #[error("invalid configuration {field} = {value}: {reason}")]
+    InvalidConfig {
+        /// Which field.
+        field: &'static str,
+        /// The offending value, formatted.
+        value: String,
+        /// Why it is rejected.
+        reason: &'static str,
+    },
+    /// A buffer or action vector has the wrong length.
+    #[error("{what} has length {got}, expected {expected}")]
+    BadLength {
+        /// Which buffer.
+        what: &'static str,
+        /// Length given.
+        got: usize,
+        /// Length expected.
+        expected: usize,
+    },
+    /// An environment index is out of range.
+    #[error("environment index {index} out of range (num_envs = {num_envs})")]
+    BadEnvIndex {
+        /// The index.
+        index: usize,
+        /// Number of environments.
+        num_envs: usize,
+    },
+    /// The robot description could not be assembled.
+    #[error("robot: {0}")]
+    Robot(#[from] hafo_robots::RobotError),
+    /// A model edit (domain randomisation, effort scaling) was rejected.
+    #[error("model: {0}")]
+    Model(#[from] hafo_dynamics::ModelError),
+    /// The simulation could not be built.
+    #[error("simulation: {0}")]
+    Sim(#[from] hafo_dynamics::sim::SimBuildError),
+    /// A force model rejected its configuration.
+    #[error("forces: {0}")]
+    Force(#[from] hafo_forces::ForceError),
+    /// The reward model rejected its configuration.
+    #[error("rewards: {0}")]
+    Reward(#[from] hafo_rewards::RewardError),
+    /// A thread pool could not be built.
+    #[error("thread pool: {0}")]
+    ThreadPool(String),
+}
