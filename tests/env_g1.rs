@@ -139,11 +139,11 @@ fn actions_map_to_default_plus_scaled_and_bounded_residual() {
         let want = l.default[i] + 0.25 * f64::from(a[i]);
         assert!((t[i] - want).abs() < 1e-12, "lower {i}: {} vs {want}", t[i]);
     }
-    for k in 0..14 {
+    for (k, &rk) in r.iter().enumerate() {
         let i = NUM_LOWER + k;
-        let want = r[k] + (0.25 * f64::from(a[i])).clamp(-delta, delta);
+        let want = rk + (0.25 * f64::from(a[i])).clamp(-delta, delta);
         assert!((t[i] - want).abs() < 1e-12, "upper {k}: {} vs {want}", t[i]);
-        assert!((t[i] - r[k]).abs() <= delta + 1e-12);
+        assert!((t[i] - rk).abs() <= delta + 1e-12);
     }
     // The previous-action block of the next observation holds the (clipped) actions.
     let (obs, _) = env.observation(0).unwrap();
