@@ -71,7 +71,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     let (mut ticks_us, mut max_pos, mut max_ori) = (Vec::new(), 0.0_f64, 0.0_f64);
     let mut previous_time = None;
     for sample in &samples {
-        let dt = dt_override.unwrap_or_else(|| match previous_time {
+        let dt = dt_override.unwrap_or(match previous_time {
             Some(t) if sample.time > t => sample.time - t,
             _ => 0.02,
         });
