@@ -76,9 +76,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         critic_hidden: vec![512, 256, 128],
         ..NetworkConfig::default()
     };
+    // FALCON's initial action std per agent: 0.8 for the lower body, 0.6 for the upper body.
+    let lower = NetworkConfig {
+        init_std: 0.8,
+        ..net.clone()
+    };
+    let upper = NetworkConfig {
+        init_std: 0.6,
+        ..net
+    };
     let train = TrainConfig {
         ppo: PpoConfig::default(),
-        agents: vec![net.clone(), net],
+        agents: vec![lower, upper],
         threads: args.threads,
         ..TrainConfig::default()
     };
