@@ -13,16 +13,6 @@ use crate::model::{JointType, Model};
 use crate::spatial::{Motion, SE3};
 use crate::Data;
 
-/// Neutral configuration (joint angles 0, identity quaternions) into `q`.
-pub fn neutral(model: &Model, q: &mut DVector<f64>) {
-    q.fill(0.0);
-    for j in model.joints().iter().skip(1) {
-        if matches!(j.jtype, JointType::FreeFlyer) {
-            q[j.idx_q + 6] = 1.0;
-        }
-    }
-}
-
 /// Rotation matrix of a rotation by `angle` about a unit axis.
 fn axis_rotation(axis: &Axis, angle: f64) -> Matrix3<f64> {
     let (s, c) = angle.sin_cos();

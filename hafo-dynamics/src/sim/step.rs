@@ -456,8 +456,7 @@ impl SimData {
         let nv = m.nv;
         let nj = m.njoints();
         let rows = sm.max_rows;
-        let mut q = DVector::zeros(m.nq);
-        core::neutral(m, &mut q);
+        let q = crate::configuration::neutral(m);
         Self {
             data: Data::new(m),
             q,
