@@ -273,30 +273,34 @@ pub struct IkSettings {
     /// [`IkSolver::solve`] only: restarts from seeded random joint values (within limits) of the
     /// stalled tasks' joints when the descent stalls in a local minimum (0 disables).
     pub restarts: usize,
-    /// [`IkSolver::solve`] only: the descent counts as stalled when the task cost fell by less than
-    /// this fraction over the last `stall_window` ticks.
+    /// [`IkSolver::solve`] only: the descent counts as stalled when the normalised error (squared
+    /// task errors in units of the tolerances, summed) fell by less than this fraction over the
+    /// last `stall_window` ticks.
     pub stall_progress: f64,
     /// [`IkSolver::solve`] only: ticks over which progress is measured.
     pub stall_window: usize,
     /// [`IkSolver::solve`] only: random candidates scored (by forward kinematics) per restart.
     pub restart_candidates: usize,
-    /// [`IkSolver::solve`] only: slow progress triggers a restart only above this task cost.
-    pub restart_cost: f64,
+    /// [`IkSolver::solve`] only: restart candidates are scored by `Σ (p / L)² + θ²` over the tasks
+    /// (`p` position error, `θ` orientation error): this length `L` (m) trades one for the other.
+    pub restart_length: f64,
     /// [`IkSolver::solve`] only: seed of the restart draws.
     pub seed: u64,
 }
 
 impl Default for IkSettings {
     /// 50 Hz ticks, λ₀ = 1e-5, μ = 0 (error-dependent damping off: on the G1 benchmark it slowed
-    /// convergence), posture weight 1e-5, step cap 0.5, 8 halvings, tolerances 0.5 mm / 5 mrad (half
-    /// the acceptance thresholds), stationary below 1e-7, active-set QP; `solve` restarts: up to 30,
-    /// on less than 30 % progress over 8 ticks above a cost of 1e-4, best of 16 scored draws.
+    /// convergence), posture weight 1e-6 (a tenth of λ₀: the posture closes ~9 % of the null-space
+    /// gap to the nominal per tick), step cap 0.5, 8 halvings, tolerances 0.5 mm / 5 mrad (half the
+    /// acceptance thresholds), stationary below 1e-7, active-set QP; `solve` restarts: up to 30, on
+    /// less than 50 % progress of the normalised error over 6 ticks, best of 32 draws scored with
+    /// `L` = 0.1 m.
     fn default() -> Self {
         Self {
             dt: 0.02,
             damping: 1e-5,
             error_damping: 0.0,
-            posture_weight: 1e-5,
+            posture_weight: 1e-6,
             max_step: 0.5,
             max_backtracks: 8,
             position_tolerance: 5e-4,
@@ -304,10 +308,10 @@ impl Default for IkSettings {
             stationary_step: 1e-7,
             backend: QpBackend::ActiveSet,
             restarts: 30,
-            stall_progress: 0.3,
-            stall_window: 8,
-            restart_cost: 1e-4,
-            restart_candidates: 16,
+            stall_progress: 0.5,
+            stall_window: 6,
+            restart_length: 0.1,
+            restart_candidates: 32,
             seed: 0,
         }
     }
@@ -330,6 +334,7 @@ impl IkSettings {
         check_positive("position tolerance", self.position_tolerance)?;
         check_positive("orientation tolerance", self.orientation_tolerance)?;
         check_non_negative("stationary step", self.stationary_step)?;
+        check_positive("restart length", self.restart_length)?;
         if self.stall_progress.is_nan() || self.stall_progress < 0.0 || self.stall_progress >= 1.0 {
             return Err(IkError::BadNumber {
                 what: "stall progress",
@@ -809,8 +814,10 @@ impl IkSolver {
             });
         }
         let window = self.settings.stall_window.max(1);
-        let (mut best_cost, mut best_q) = (f64::INFINITY, q.to_vec());
+        let mut best_score = self.normalized_error(&errors);
+        let mut best_q = q.to_vec();
         let (mut restarts, mut since_restart) = (0, 0);
+        let mut scores: Vec<f64> = Vec::with_capacity(max_iterations);
         let mut status = SolveStatus::MaxIterations;
         let mut iterations = max_iterations;
         for iteration in 1..=max_iterations {
@@ -818,8 +825,10 @@ impl IkSolver {
             merit_history.push(report.merit_after);
             task_cost_history.push(report.task_cost);
             since_restart += 1;
-            if report.task_cost < best_cost {
-                best_cost = report.task_cost;
+            let score = self.normalized_error(&report.errors);
+            scores.push(score);
+            if score < best_score {
+                best_score = score;
                 best_q.copy_from_slice(q);
             }
             if report.reached {
@@ -828,11 +837,10 @@ impl IkSolver {
                 iterations = iteration;
                 break;
             }
-            // Stalled: stationary, or less than the required progress over the last `window` ticks.
-            let h = &task_cost_history;
-            // (Slow progress at small cost is the final approach, not a stall.)
+            // Stalled: stationary, or less than the required progress of the normalised error over
+            // the window (at any error level: a slow final approach is a stall too).
+            let h = &scores;
             let slow = since_restart > window
-                && report.task_cost > self.settings.restart_cost
                 && h[h.len() - 1] > (1.0 - self.settings.stall_progress) * h[h.len() - 1 - window];
             let stationary = report.max_step <= self.settings.stationary_step;
             if (stationary || slow) && restarts < self.settings.restarts {
@@ -842,8 +850,9 @@ impl IkSolver {
                 continue;
             }
             // Plateau: the task cost changed by less than 1e-5 (relative) over the window.
+            let c = &task_cost_history;
             let plateau =
-                since_restart > window && h[h.len() - 1] > (1.0 - 1e-5) * h[h.len() - 1 - window];
+                since_restart > window && c[c.len() - 1] > (1.0 - 1e-5) * c[c.len() - 1 - window];
             if stationary || plateau {
                 status = SolveStatus::Unreachable;
                 iterations = iteration;
@@ -851,9 +860,7 @@ impl IkSolver {
             }
         }
         // Return the best configuration seen (the last one unless restarts found a worse basin).
-        if best_cost.is_finite() {
-            q.copy_from_slice(&best_q);
-        }
+        q.copy_from_slice(&best_q);
         let errors = self.errors_at(q)?;
         if self.within_tolerance(&errors) {
             status = SolveStatus::Converged;
@@ -868,6 +875,20 @@ impl IkSolver {
             merit_history,
             task_cost_history,
         })
+    }
+
+    /// Sum over the tasks of the squared errors in units of the tolerances (≤ 2 per task when it is
+    /// within tolerance): the scale-free measure by which `solve` judges progress and keeps the best
+    /// configuration.
+    fn normalized_error(&self, errors: &[TaskError]) -> f64 {
+        let (tp, to) = (
+            self.settings.position_tolerance,
+            self.settings.orientation_tolerance,
+        );
+        errors
+            .iter()
+            .map(|e| (e.position / tp).powi(2) + (e.orientation / to).powi(2))
+            .sum()
     }
 
     /// Whether every task error is within the tolerances.
@@ -916,7 +937,13 @@ impl IkSolver {
                 let (lo, hi) = (j.lower[a].max(-PI), j.upper[a].min(PI));
                 candidate[j.idx_q[a]] = lo + (hi - lo) * uniform();
             }
-            let (cost, _) = self.evaluate(&candidate)?;
+            // Score: position error in units of L, plus orientation error (the position decides the basin).
+            let errors = self.errors_at(&candidate)?;
+            let scale = self.settings.restart_length;
+            let cost: f64 = errors
+                .iter()
+                .map(|e| (e.position / scale).powi(2) + e.orientation.powi(2))
+                .sum();
             if cost < best_cost {
                 best_cost = cost;
                 best.copy_from_slice(&candidate);

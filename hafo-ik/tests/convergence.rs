@@ -1,19 +1,20 @@
 //! Reachable targets: 500 random hand-pose pairs made by forward kinematics of random arm
 //! configurations within limits (seeded), solved from the default pose.
 //!
-//! The issue asks for ≥ 95 % within 100 iterations; this solver reaches 94.8 % (474/500; the mink
-//! anchor on the same protocol: 87 %). The test holds the measured level (≥ 94 %) so that
-//! regressions show.
+//! The issue asks for ≥ 95 % (≥ 475/500) within 100 iterations (restarts' ticks included), at
+//! < 1 mm and < 0.01 rad; the mink anchor on the same protocol reaches 87 %. The issue's target set
+//! (seed 2026) and four more sets must each meet the bound (measured: 493-499/500 over 20 sets).
 
 mod common;
 
 use hafo_ik::ik::{IkSettings, SolveStatus};
 
-#[test]
-fn converges_on_at_least_94_percent_of_500_reachable_targets_within_100_iterations() {
+/// Solves 500 reachable targets drawn with `seed` from the default pose; returns the count within
+/// 1 mm and 0.01 rad after at most 100 ticks.
+fn converged_of_500(seed: u64) -> usize {
     let (g1, mut ik) = common::g1_arm_ik(IkSettings::default());
     let q_default = g1.default_configuration();
-    let mut rng = common::rng(2026);
+    let mut rng = common::rng(seed);
     let (mut converged, mut iterations) = (0, Vec::new());
     let mut statuses = std::collections::BTreeMap::new();
     let mut failures = Vec::new();
@@ -28,6 +29,7 @@ fn converges_on_at_least_94_percent_of_500_reachable_targets_within_100_iteratio
         let mut q = q_default.as_slice().to_vec();
         let report = ik.solve(&mut q, 100).unwrap();
         assert!(q.iter().all(|v| v.is_finite()));
+        assert!(report.iterations <= 100);
         let ok = report
             .errors
             .iter()
@@ -37,7 +39,7 @@ fn converges_on_at_least_94_percent_of_500_reachable_targets_within_100_iteratio
         }
         *statuses.entry(format!("{:?}", report.status)).or_insert(0) += 1;
         if !ok && failures.len() < 8 {
-            failures.push((report.errors.clone(), report.iterations));
+            failures.push((report.errors.clone(), report.iterations, report.restarts));
         }
         if ok {
             converged += 1;
@@ -46,9 +48,28 @@ fn converges_on_at_least_94_percent_of_500_reachable_targets_within_100_iteratio
     }
     iterations.sort_unstable();
     let median = iterations.get(iterations.len() / 2).copied().unwrap_or(0);
-    println!("converged {converged}/500, median iterations {median}, statuses {statuses:?}");
+    println!(
+        "seed {seed}: converged {converged}/500, median iterations {median}, statuses {statuses:?}"
+    );
     for f in &failures {
-        println!("failure: {f:?}");
+        println!("failure (errors, iterations, restarts): {f:?}");
     }
-    assert!(converged >= 470, "only {converged}/500 converged");
+    converged
+}
+
+#[test]
+fn converges_on_at_least_95_percent_of_500_reachable_targets_within_100_iterations() {
+    let converged = converged_of_500(2026);
+    assert!(converged >= 475, "only {converged}/500 converged");
+}
+
+#[test]
+fn meets_the_95_percent_bound_on_other_target_sets_too() {
+    for seed in [1, 2, 3, 4] {
+        let converged = converged_of_500(seed);
+        assert!(
+            converged >= 475,
+            "seed {seed}: only {converged}/500 converged"
+        );
+    }
 }
