@@ -50,6 +50,14 @@ pub enum HafoError {
     /// The reward model rejected its configuration.
     #[error("rewards: {0}")]
     Reward(#[from] hafo_rewards::RewardError),
+    /// A policy export could not be read or evaluated.
+    #[error("policy {path}: {reason}")]
+    Policy {
+        /// The file (or controller) concerned.
+        path: String,
+        /// What went wrong.
+        reason: String,
+    },
     /// A thread pool could not be built.
     #[error("thread pool: {0}")]
     ThreadPool(String),

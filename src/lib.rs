@@ -9,6 +9,7 @@ pub use hafo_robots as robots;
 
 pub mod env;
 pub mod error;
+pub mod eval;
 
 pub use env::{HafoEnvConfig, HafoG1Env};
 pub use error::HafoError;

@@ -52,6 +52,7 @@
 pub mod config;
 pub mod reference;
 pub mod robot;
+pub mod scenario;
 mod state;
 
 use hafo_forces::{env_seed, ForceCurriculum};
@@ -64,6 +65,7 @@ pub use config::{
     ReferenceConfig, ResetConfig, TerminationConfig,
 };
 pub use robot::{RobotLayout, NUM_JOINTS, NUM_LOWER, NUM_UPPER};
+pub use scenario::{Scenario, Thrust};
 
 use crate::error::HafoError;
 use state::EnvState;
@@ -343,6 +345,47 @@ impl HafoG1Env {
     pub fn robot_state(&self, i: usize) -> Result<(&[f64], &[f64]), HafoError> {
         let e = self.env(i)?;
         Ok((e.sd.q.as_slice(), e.sd.v.as_slice()))
+    }
+
+    /// Installs an evaluation [`Scenario`] in environment `i` (kept across resets; a fixed command applies at
+    /// once, forces from the next step).
+    ///
+    /// # Errors
+    /// A bad index or non-finite scenario numbers.
+    pub fn set_scenario(&mut self, i: usize, scenario: Scenario) -> Result<(), HafoError> {
+        scenario.validate()?;
+        let num_envs = self.envs.len();
+        let e = self
+            .envs
+            .get_mut(i)
+            .ok_or(HafoError::BadEnvIndex { index: i, num_envs })?;
+        e.set_scenario(scenario);
+        Ok(())
+    }
+
+    /// The scenario of environment `i`.
+    ///
+    /// # Errors
+    /// [`HafoError::BadEnvIndex`].
+    pub fn scenario(&self, i: usize) -> Result<&Scenario, HafoError> {
+        Ok(&self.env(i)?.scenario)
+    }
+
+    /// Time since the start of environment `i`'s episode (s).
+    ///
+    /// # Errors
+    /// [`HafoError::BadEnvIndex`].
+    pub fn episode_time(&self, i: usize) -> Result<f64, HafoError> {
+        Ok(self.env(i)?.time())
+    }
+
+    /// The arm reference `q_ref` of environment `i` at its current time, before the progressive-imitation
+    /// blend (the motion's target angles).
+    ///
+    /// # Errors
+    /// [`HafoError::BadEnvIndex`].
+    pub fn upper_reference(&self, i: usize) -> Result<&[f64], HafoError> {
+        Ok(&self.env(i)?.ref_raw)
     }
 
     /// Overwrites environment `i`'s robot state and recomputes its observations (for tests and evaluation

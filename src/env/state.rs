@@ -6,7 +6,7 @@ use hafo_dynamics::sim::{readout, step, SimData, SimModel};
 use hafo_dynamics::BodyId;
 use hafo_forces::{
     env_seed, Activation, AnchorSchedule, ArmLimits, BodyState, HandInput, HandLoads,
-    ScheduleSampler, SpringDamper, VelocityPush,
+    ScheduleSampler, SpringDamper, VelocityPush, Wrench,
 };
 use hafo_rewards::{AirTimeTracker, RewardSnapshot};
 use nalgebra::{Rotation3, UnitQuaternion, Vector3};
@@ -15,6 +15,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::reference::ArmReference;
 use super::robot::{uniform, NUM_JOINTS, NUM_LOWER, NUM_UPPER};
+use super::scenario::Scenario;
 use super::{layout as ix, Context, ACTOR_OBS_DIM, CRITIC_OBS_DIM};
 use crate::error::HafoError;
 
@@ -36,7 +37,8 @@ pub(crate) struct EnvState {
     stand: bool,
     // Reference and actions.
     reference: ArmReference,
-    ref_raw: [f64; NUM_UPPER],
+    /// The arm reference at the current time (before the α blend).
+    pub ref_raw: [f64; NUM_UPPER],
     ref_alpha: [f64; NUM_UPPER],
     /// The `ref_α` the last targets were built around.
     pub applied_reference: [f64; NUM_UPPER],
@@ -65,6 +67,8 @@ pub(crate) struct EnvState {
     hand_forces: [Vector3<f64>; 2],
     /// Policy steps this episode with the spring force on.
     pub spring_on_steps: u64,
+    /// Evaluation forces and command, kept across resets.
+    pub scenario: Scenario,
     // Rewards.
     air: AirTimeTracker,
     snap: RewardSnapshot,
@@ -167,6 +171,7 @@ impl EnvState {
             spring_force: Vector3::zeros(),
             hand_forces: [Vector3::zeros(); 2],
             spring_on_steps: 0,
+            scenario: Scenario::default(),
             air: AirTimeTracker::new(2, 1.0),
             snap,
             prev_dof_vel: [0.0; NUM_JOINTS],
@@ -194,6 +199,11 @@ impl EnvState {
     /// Draws a new command: stand with probability p (all zero), else uniform velocities with small planar
     /// commands zeroed.
     fn sample_command(&mut self, ctx: &Context) {
+        if let Some(fixed) = self.scenario.command {
+            self.command = fixed;
+            self.stand = fixed == [0.0; 3];
+            return;
+        }
         let c = &ctx.cfg.commands;
         self.stand = self.rng.random_bool(c.stand_probability);
         let vx = uniform(&mut self.rng, c.lin_vel_x);
@@ -206,6 +216,20 @@ impl EnvState {
         } else {
             [vx, vy, wz]
         };
+    }
+
+    /// Installs an evaluation scenario; a fixed command takes effect at once.
+    pub fn set_scenario(&mut self, scenario: Scenario) {
+        self.scenario = scenario;
+        if let Some(fixed) = scenario.command {
+            self.command = fixed;
+            self.stand = fixed == [0.0; 3];
+        }
+    }
+
+    /// Episode time (s).
+    pub fn time(&self) -> f64 {
+        self.time
     }
 
     /// Progressive-imitation gain α at the current episode time.
@@ -314,6 +338,7 @@ impl EnvState {
         // Pelvis spring-damper on its suspension schedule, gated on/off; a finished schedule is redrawn from
         // the current pelvis position.
         self.spring_force = Vector3::zeros();
+        let mut pelvis_wrench = Wrench::zero(pelvis.position);
         if f.spring_enabled {
             if self.schedule_t > self.schedule.total_duration() {
                 self.schedule = self.sampler.sample(pelvis.position, self.level)?;
@@ -327,19 +352,40 @@ impl EnvState {
             self.spring_force = w.force;
             if w.force.norm() > 0.0 {
                 self.spring_on_steps += 1;
-                let _ = self
-                    .sd
-                    .set_external_wrench(lay.pelvis, w.force, w.torque, w.point);
+                pelvis_wrench = w.shifted_to(pelvis.position);
             }
         }
-        // Hand loads bounded by each arm's Jacobian and torque limits.
+        // An evaluation thrust adds to the spring on the pelvis.
+        if let Some(thrust) = &self.scenario.thrust {
+            pelvis_wrench.force += Vector3::from(thrust.at(self.time));
+        }
+        if pelvis_wrench.force.norm() > 0.0 || pelvis_wrench.torque.norm() > 0.0 {
+            let _ = self.sd.set_external_wrench(
+                lay.pelvis,
+                pelvis_wrench.force,
+                pelvis_wrench.torque,
+                pelvis_wrench.point,
+            );
+        }
+        // Hand loads bounded by each arm's Jacobian and torque limits, plus the evaluation hand forces.
         self.hand_forces = [Vector3::zeros(); 2];
+        let mut states = [BodyState::default(); 2];
+        for side in 0..2 {
+            states[side] = frame_state(&self.sd, lay.hand_body[side], &lay.hand_placement[side]);
+        }
+        let mut hand_wrench = [
+            Wrench::force_at(
+                Vector3::from(self.scenario.hand_forces[0]),
+                states[0].position,
+            ),
+            Wrench::force_at(
+                Vector3::from(self.scenario.hand_forces[1]),
+                states[1].position,
+            ),
+        ];
         if f.hand_loads_enabled {
             let mut jac = [[0.0; 21]; 2];
-            let mut states = [BodyState::default(); 2];
             for side in 0..2 {
-                states[side] =
-                    frame_state(&self.sd, lay.hand_body[side], &lay.hand_placement[side]);
                 let p = states[side].position;
                 for (j, &k) in lay.arm_dofs[side].iter().enumerate() {
                     let col = self.sd.data.joint_jacobians.column(k);
@@ -368,13 +414,18 @@ impl EnvState {
             };
             let wr = self.hands.step(dt, self.level, walk, &inputs)?;
             for side in 0..2 {
-                self.hand_forces[side] = wr[side].force;
-                let _ = self.sd.set_external_wrench(
-                    lay.hand_body[side],
-                    wr[side].force,
-                    wr[side].torque,
-                    wr[side].point,
-                );
+                let w = wr[side].shifted_to(hand_wrench[side].point);
+                hand_wrench[side].force += w.force;
+                hand_wrench[side].torque += w.torque;
+            }
+        }
+        for side in 0..2 {
+            let w = &hand_wrench[side];
+            self.hand_forces[side] = w.force;
+            if w.force.norm() > 0.0 || w.torque.norm() > 0.0 {
+                let _ =
+                    self.sd
+                        .set_external_wrench(lay.hand_body[side], w.force, w.torque, w.point);
             }
         }
         // Velocity pushes change the base twist (world Δ rotated into the base frame).

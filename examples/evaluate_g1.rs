@@ -1,0 +1,161 @@
+//! Runs the HAFO paper's simulation protocols (Table 1 hand loads, Table 2 suspension, Figure 4 thrusts) on a
+//! policy exported by `train_g1`, or on the zero-residual baseline:
+//!
+//! `cargo run --release --example evaluate_g1 -- [--policy runs/train_g1/policy.json] [--protocol
+//! hand-loads|suspension|thrust|all] [--envs N] [--seconds T] [--seed S] [--threads K] [--random-directions]`
+//!
+//! Without `--policy` every action is zero (legs at the default pose, arms open-loop on the reference). The
+//! environment configuration is read from `env_config.json` beside the policy when present. Output: one line
+//! per case, `protocol case metric=mean±std ...` (docs/reproducing.md explains the metrics).
+
+use std::path::PathBuf;
+
+use hafo::env::HafoEnvConfig;
+use hafo::eval::{
+    hand_loads, suspension, thrust_tolerance, CaseResult, Controller, EvalConfig, ExportedPolicy,
+    HandForceDirection, MeanStd, ThrustMode, ZeroActions,
+};
+
+struct Args {
+    policy: Option<PathBuf>,
+    protocol: String,
+    envs: usize,
+    seconds: f64,
+    seed: u64,
+    threads: usize,
+    random_directions: bool,
+}
+
+fn parse_args() -> Result<Args, String> {
+    let mut a = Args {
+        policy: None,
+        protocol: "all".into(),
+        envs: 16,
+        seconds: 10.0,
+        seed: 1,
+        threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+        random_directions: false,
+    };
+    let argv: Vec<String> = std::env::args().skip(1).collect();
+    let mut it = argv.iter();
+    while let Some(flag) = it.next() {
+        if flag == "--random-directions" {
+            a.random_directions = true;
+            continue;
+        }
+        let value = it
+            .next()
+            .ok_or_else(|| format!("{flag} needs a value"))?
+            .clone();
+        let int = |v: &str| v.parse::<u64>().map_err(|e| format!("{flag} {v}: {e}"));
+        match flag.as_str() {
+            "--policy" => a.policy = Some(PathBuf::from(value)),
+            "--protocol" => a.protocol = value,
+            "--envs" => a.envs = int(&value)? as usize,
+            "--seconds" => {
+                a.seconds = value
+                    .parse()
+                    .map_err(|e| format!("--seconds {value}: {e}"))?
+            }
+            "--seed" => a.seed = int(&value)?,
+            "--threads" => a.threads = int(&value)?.max(1) as usize,
+            other => {
+                return Err(format!(
+                    "unknown flag {other} (use --policy --protocol --envs --seconds --seed --threads --random-directions)"
+                ))
+            }
+        }
+    }
+    if !["hand-loads", "suspension", "thrust", "all"].contains(&a.protocol.as_str()) {
+        return Err(format!(
+            "--protocol {}: use hand-loads, suspension, thrust or all",
+            a.protocol
+        ));
+    }
+    Ok(a)
+}
+
+/// `mean±std`, or `n/a` when no episode reached the measured window.
+fn stat(s: &MeanStd) -> String {
+    if s.count == 0 {
+        "n/a".into()
+    } else {
+        format!("{:.3}±{:.3}", s.mean, s.std)
+    }
+}
+
+fn line(protocol: &str, case: &str, r: &CaseResult) {
+    println!(
+        "{protocol} {case} e_upper_rad={} e_vel={} delta_a={} fell={:.2} fall_time_s={} episodes={}",
+        stat(&r.e_upper),
+        stat(&r.e_vel),
+        stat(&r.action_rate),
+        r.fall_fraction,
+        stat(&r.fall_time),
+        r.episodes.len()
+    );
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args = parse_args()?;
+    let mut env = HafoEnvConfig::default();
+    let mut controller: Box<dyn Controller> = match &args.policy {
+        Some(p) => {
+            let env_file = p.with_file_name("env_config.json");
+            if env_file.exists() {
+                env = serde_json::from_str(&std::fs::read_to_string(&env_file)?)?;
+                println!("# environment configuration: {}", env_file.display());
+            }
+            println!("# policy: {}", p.display());
+            Box::new(ExportedPolicy::load(p)?)
+        }
+        None => {
+            println!("# policy: none (zero actions: default legs, open-loop arms)");
+            Box::new(ZeroActions)
+        }
+    };
+    let cfg = EvalConfig {
+        num_envs: args.envs,
+        seconds: args.seconds,
+        seed: args.seed,
+        threads: args.threads,
+        env,
+        ..EvalConfig::default()
+    };
+    cfg.validate()?;
+    let all = args.protocol == "all";
+    if all || args.protocol == "hand-loads" {
+        let dir = if args.random_directions {
+            HandForceDirection::Random
+        } else {
+            HandForceDirection::Down
+        };
+        for (f, r) in hand_loads(controller.as_mut(), &cfg, &[10.0, 30.0, 50.0], dir)? {
+            line("table1", &format!("hand_force_{f}N"), &r);
+        }
+    }
+    if all || args.protocol == "suspension" {
+        let r = suspension(controller.as_mut(), &cfg)?;
+        line("table2", "suspension", &r);
+    }
+    if all || args.protocol == "thrust" {
+        let magnitudes: Vec<f64> = (1..=12).map(|k| 25.0 * k as f64).collect();
+        for (name, mode) in [
+            ("sustained", ThrustMode::Sustained),
+            ("transient_1s", ThrustMode::Transient(1.0)),
+        ] {
+            let res = thrust_tolerance(controller.as_mut(), &cfg, 8, &magnitudes, mode)?;
+            let cells: Vec<String> = res
+                .iter()
+                .map(|d| format!("{:.0}deg={:.0}N", d.direction_deg, d.max_survived_n))
+                .collect();
+            let early: usize = res.iter().map(|d| d.fell_before_thrust).sum();
+            println!(
+                "figure4 {name} max_survived {} fell_before_thrust={early}/{}",
+                cells.join(" "),
+                8 * magnitudes.len()
+            );
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,146 @@
+//! Fixed, per-environment external forces and commands for evaluation protocols ([`crate::eval`]).
+//!
+//! A [`Scenario`] is applied on top of the training force models of [`super::ForceSetup`] (usually disabled
+//! for evaluation): constant world-frame forces on the two rubber hands, a world-frame thrust on the pelvis
+//! over a time window, and optionally a fixed velocity command instead of the resampled ones. It survives
+//! episode resets; [`Scenario::default`] adds nothing.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::HafoError;
+
+/// A world-frame force on the pelvis origin during `[start_s, start_s + duration_s)` of each episode.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Thrust {
+    /// World-frame force (N).
+    pub force: [f64; 3],
+    /// Episode time at which the force starts (s).
+    pub start_s: f64,
+    /// How long it lasts (s); `f64::INFINITY` for a sustained force.
+    pub duration_s: f64,
+}
+
+impl Thrust {
+    /// The force at episode time `t` (zero outside the window).
+    #[must_use]
+    pub fn at(&self, t: f64) -> [f64; 3] {
+        if t >= self.start_s && t - self.start_s < self.duration_s {
+            self.force
+        } else {
+            [0.0; 3]
+        }
+    }
+}
+
+/// Extra forces and a fixed command for one environment (see the module docs).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Scenario {
+    /// Constant world-frame forces on the left and right rubber-hand frames (N).
+    pub hand_forces: [[f64; 3]; 2],
+    /// A pelvis thrust, if any.
+    pub thrust: Option<Thrust>,
+    /// A fixed command (vx m/s, vy m/s, yaw rate rad/s) held for the whole episode; `None` keeps the
+    /// configured command sampling.
+    pub command: Option<[f64; 3]>,
+}
+
+impl Scenario {
+    /// Checks that every number is finite (a thrust duration may be +∞) and the thrust window starts at
+    /// a non-negative time with a positive duration.
+    ///
+    /// # Errors
+    /// [`HafoError::InvalidConfig`] naming the field.
+    pub fn validate(&self) -> Result<(), HafoError> {
+        let bad =
+            |field: &'static str, value: f64, reason: &'static str| HafoError::InvalidConfig {
+                field,
+                value: value.to_string(),
+                reason,
+            };
+        if let Some(x) = self.hand_forces.iter().flatten().find(|x| !x.is_finite()) {
+            return Err(bad("scenario.hand_forces", *x, "must be finite"));
+        }
+        if let Some(c) = &self.command {
+            if let Some(x) = c.iter().find(|x| !x.is_finite()) {
+                return Err(bad("scenario.command", *x, "must be finite"));
+            }
+        }
+        if let Some(t) = &self.thrust {
+            if let Some(x) = t.force.iter().find(|x| !x.is_finite()) {
+                return Err(bad("scenario.thrust.force", *x, "must be finite"));
+            }
+            if !(t.start_s.is_finite() && t.start_s >= 0.0) {
+                return Err(bad(
+                    "scenario.thrust.start_s",
+                    t.start_s,
+                    "must be finite and >= 0",
+                ));
+            }
+            if t.duration_s.is_nan() || t.duration_s <= 0.0 {
+                return Err(bad(
+                    "scenario.thrust.duration_s",
+                    t.duration_s,
+                    "must be > 0 (+inf for a sustained force)",
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn thrust_window() {
+        let t = Thrust {
+            force: [10.0, 0.0, 0.0],
+            start_s: 1.0,
+            duration_s: 0.5,
+        };
+        assert_eq!(t.at(0.99), [0.0; 3]);
+        assert_eq!(t.at(1.0), [10.0, 0.0, 0.0]);
+        assert_eq!(t.at(1.49), [10.0, 0.0, 0.0]);
+        assert_eq!(t.at(1.5), [0.0; 3]);
+        let s = Thrust {
+            duration_s: f64::INFINITY,
+            ..t
+        };
+        assert_eq!(s.at(1e6), [10.0, 0.0, 0.0]);
+    }
+
+    #[test]
+    fn rejects_bad_numbers() {
+        let mut s = Scenario::default();
+        assert!(s.validate().is_ok());
+        s.hand_forces[1][2] = f64::NAN;
+        assert!(matches!(
+            s.validate(),
+            Err(HafoError::InvalidConfig {
+                field: "scenario.hand_forces",
+                ..
+            })
+        ));
+        let s = Scenario {
+            thrust: Some(Thrust {
+                force: [1.0, 0.0, 0.0],
+                start_s: 0.0,
+                duration_s: 0.0,
+            }),
+            ..Scenario::default()
+        };
+        assert!(matches!(
+            s.validate(),
+            Err(HafoError::InvalidConfig {
+                field: "scenario.thrust.duration_s",
+                ..
+            })
+        ));
+        let s = Scenario {
+            command: Some([0.0, f64::INFINITY, 0.0]),
+            ..Scenario::default()
+        };
+        assert!(s.validate().is_err());
+    }
+}

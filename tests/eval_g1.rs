@@ -1,0 +1,250 @@
+//! Integration tests of the evaluation scenarios and protocols: scenario forces reach the simulation and the
+//! privileged observations, a delayed thrust leaves the trajectory bitwise unchanged until it starts, fixed
+//! commands hold, protocols are deterministic, and policy exports load (or fail with a clear error).
+
+use hafo::env::{
+    layout, ForceSetup, HafoEnvConfig, HafoG1Env, RandomizationConfig, Scenario, Thrust,
+};
+use hafo::eval::{
+    run_episodes, suspension, thrust_tolerance, Controller, EvalConfig, ExportedPolicy, ThrustMode,
+    ZeroActions,
+};
+use hafo::ppo::{NetworkConfig, Runner, RunnerConfig, StepBuffers, TrainConfig, VecEnv};
+use hafo::HafoError;
+
+fn quiet(n: usize) -> HafoEnvConfig {
+    let mut c = HafoEnvConfig {
+        num_envs: n,
+        randomization: RandomizationConfig {
+            enabled: false,
+            ..RandomizationConfig::default()
+        },
+        forces: ForceSetup::disabled(),
+        ..HafoEnvConfig::default()
+    };
+    c.reset.lower_dof_scale = (1.0, 1.0);
+    c.reset.root_velocity = 0.0;
+    c
+}
+
+fn started(cfg: HafoEnvConfig) -> (HafoG1Env, StepBuffers) {
+    let mut env = HafoG1Env::new(cfg).unwrap();
+    let mut out = StepBuffers::new(env.spec());
+    env.reset(&mut out).unwrap();
+    (env, out)
+}
+
+#[test]
+fn hand_forces_reach_the_critic_observation() {
+    let (mut env, mut out) = started(quiet(1));
+    let left = [0.0, 0.0, -30.0];
+    let right = [12.0, -5.0, 0.0];
+    env.set_scenario(
+        0,
+        Scenario {
+            hand_forces: [left, right],
+            ..Scenario::default()
+        },
+    )
+    .unwrap();
+    env.step(&[0.0; 29], &mut out).unwrap();
+    // The critic's hand forces are the world forces in the base frame × 0.1.
+    let (q, _) = env.robot_state(0).unwrap();
+    let rot = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+        q[6], q[3], q[4], q[5],
+    ));
+    let (_, critic) = env.observation(0).unwrap();
+    for (at, f) in [
+        (layout::LEFT_HAND_FORCE, left),
+        (layout::RIGHT_HAND_FORCE, right),
+    ] {
+        let b = rot.inverse_transform_vector(&nalgebra::Vector3::from(f)) * 0.1;
+        for k in 0..3 {
+            assert!(
+                (f64::from(critic[at + k]) - b[k]).abs() < 1e-5,
+                "block {at} axis {k}: {} vs {}",
+                critic[at + k],
+                b[k]
+            );
+        }
+    }
+}
+
+#[test]
+fn delayed_thrust_changes_nothing_before_it_starts_then_pushes_along_it() {
+    let run = |thrust: Option<Thrust>| {
+        let (mut env, mut out) = started(quiet(1));
+        env.set_scenario(
+            0,
+            Scenario {
+                thrust,
+                ..Scenario::default()
+            },
+        )
+        .unwrap();
+        let mut xs = Vec::new();
+        for _ in 0..20 {
+            env.step(&[0.0; 29], &mut out).unwrap();
+            let (q, _) = env.robot_state(0).unwrap();
+            xs.push((q[0], q[1]));
+        }
+        xs
+    };
+    let free = run(None);
+    let pushed = run(Some(Thrust {
+        force: [200.0, 0.0, 0.0],
+        start_s: 0.2,
+        duration_s: f64::INFINITY,
+    }));
+    // 0.2 s = 10 policy steps: bitwise identical before the thrust starts.
+    assert_eq!(free[..10], pushed[..10]);
+    let dx = pushed[19].0 - free[19].0;
+    let dy = (pushed[19].1 - free[19].1).abs();
+    assert!(dx > 0.01, "thrust along +x moved the pelvis by {dx} m");
+    assert!(dy < dx, "sideways drift {dy} exceeds the push {dx}");
+}
+
+#[test]
+fn fixed_command_holds_across_resampling() {
+    let mut cfg = quiet(1);
+    cfg.commands.resample_s = 0.04;
+    let (mut env, mut out) = started(cfg);
+    env.set_scenario(
+        0,
+        Scenario {
+            command: Some([0.3, -0.2, 0.1]),
+            ..Scenario::default()
+        },
+    )
+    .unwrap();
+    for _ in 0..5 {
+        env.step(&[0.0; 29], &mut out).unwrap();
+        assert_eq!(env.command(0).unwrap(), [0.3, -0.2, 0.1, 0.0]);
+    }
+    let (actor, _) = env.observation(0).unwrap();
+    assert_eq!(actor[layout::COMMANDS], 0.3);
+}
+
+#[test]
+fn bad_scenarios_and_indices_are_errors() {
+    let (mut env, _) = started(quiet(2));
+    let s = Scenario {
+        thrust: Some(Thrust {
+            force: [f64::NAN, 0.0, 0.0],
+            start_s: 0.0,
+            duration_s: 1.0,
+        }),
+        ..Scenario::default()
+    };
+    assert!(matches!(
+        env.set_scenario(0, s),
+        Err(HafoError::InvalidConfig { .. })
+    ));
+    assert!(matches!(
+        env.set_scenario(5, Scenario::default()),
+        Err(HafoError::BadEnvIndex { index: 5, .. })
+    ));
+}
+
+fn short_eval() -> EvalConfig {
+    EvalConfig {
+        num_envs: 2,
+        seconds: 0.6,
+        settle_s: 0.2,
+        threads: 1,
+        env: quiet(1),
+        ..EvalConfig::default()
+    }
+}
+
+#[test]
+fn protocols_are_deterministic_and_measure_something() {
+    let cfg = short_eval();
+    let scen = [
+        Scenario {
+            hand_forces: [[0.0, 0.0, -30.0]; 2],
+            command: Some([0.5, 0.0, 0.0]),
+            ..Scenario::default()
+        },
+        Scenario::default(),
+    ];
+    let a = run_episodes(&mut ZeroActions, &cfg, &scen, |_| {}).unwrap();
+    let b = run_episodes(&mut ZeroActions, &cfg, &scen, |_| {}).unwrap();
+    assert_eq!(a, b);
+    for e in &a {
+        assert!(e.e_upper.is_finite() && e.e_vel.is_finite());
+        assert!(e.fell_at_s.is_some() || e.measured_steps == 20);
+        // Zero actions never change: the action rate is exactly 0.
+        assert_eq!(e.action_rate, 0.0);
+    }
+    // Zero actions ignore the command, so the motion is the same under any command and, by the triangle
+    // inequality, the mean error under command c lies within |c| ± the mean error under a zero command.
+    let one = |c: [f64; 3]| {
+        let s = Scenario {
+            command: Some(c),
+            ..Scenario::default()
+        };
+        run_episodes(&mut ZeroActions, &cfg, &[s], |_| {}).unwrap()[0]
+    };
+    let (still, fast) = (one([0.0; 3]), one([2.0, 0.0, 0.0]));
+    assert_eq!(still.fell_at_s, fast.fell_at_s);
+    assert!(still.measured_steps > 0);
+    assert!(
+        (fast.e_vel - 2.0).abs() <= still.e_vel + 1e-12,
+        "{} vs {}",
+        fast.e_vel,
+        still.e_vel
+    );
+    assert_eq!(fast.e_upper, still.e_upper);
+    let s = suspension(&mut ZeroActions, &cfg).unwrap();
+    assert_eq!(s.episodes.len(), 2);
+    let t = thrust_tolerance(
+        &mut ZeroActions,
+        &cfg,
+        2,
+        &[50.0, 2000.0],
+        ThrustMode::Transient(0.3),
+    )
+    .unwrap();
+    assert_eq!(t.len(), 2);
+    // 2 kN on a 35 kg robot for 0.3 s knocks it over from either side.
+    for d in &t {
+        assert!(!d.survived[1], "survived 2 kN from {} deg", d.direction_deg);
+        assert!(d.max_survived_n <= 50.0);
+    }
+}
+
+#[test]
+fn exported_policy_loads_and_acts_like_the_reference_reader() {
+    let dir = std::env::temp_dir().join(format!("hafo_eval_export_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let env = HafoG1Env::new(quiet(2)).unwrap();
+    let net = NetworkConfig {
+        actor_hidden: vec![16],
+        critic_hidden: vec![16],
+        ..NetworkConfig::default()
+    };
+    let train = TrainConfig {
+        agents: vec![net.clone(), net],
+        ..TrainConfig::default()
+    };
+    let runner = Runner::new(env, train, RunnerConfig::default()).unwrap();
+    let (w, l) = (dir.join("policy.safetensors"), dir.join("policy.json"));
+    runner.export_policy(&w, &l).unwrap();
+    let mut policy = ExportedPolicy::load(&l).unwrap();
+    let (actor, critic) = (vec![0.1f32; 2 * 111], vec![0.1f32; 2 * 123]);
+    let mut actions = vec![0.0f32; 2 * 29];
+    policy.act(&actor, &critic, &mut actions).unwrap();
+    assert!(actions.iter().all(|a| a.is_finite()));
+    // Both environments saw the same observation: the same actions.
+    assert_eq!(actions[..29], actions[29..]);
+    // A short protocol runs with it.
+    let eps = run_episodes(&mut policy, &short_eval(), &[Scenario::default()], |_| {}).unwrap();
+    assert_eq!(eps.len(), 1);
+    // Missing files are errors naming the path.
+    match ExportedPolicy::load(&dir.join("nope.json")) {
+        Err(HafoError::Policy { path, .. }) => assert!(path.ends_with("nope.json")),
+        other => panic!("expected a policy error, got {other:?}"),
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
