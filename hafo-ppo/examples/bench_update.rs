@@ -2,7 +2,7 @@
 //! 2 agents, 4 networks [512, 256, 128] ELU, actor obs 111 (shared), critic obs 120 (shared),
 //! actions 15 + 14, 4096 envs × 24 steps, 5 epochs × 4 mini-batches.
 //!
-//! `cargo run --release -p hafo-ppo --example bench_update [-- --threads 1,2 --repeats 1]`
+//! `cargo run --release -p hafo-ppo --example bench_update [-- --threads 1,2 --repeats 1 --epochs 5]`
 
 use hafo_ppo::MultiAgentPpo;
 use hafo_ppo::{
@@ -61,6 +61,18 @@ fn update_flops(ppo: &PpoConfig) -> f64 {
     per_sample * (ENVS * ppo.num_steps_per_env * ppo.num_learning_epochs) as f64
 }
 
+/// CPU seconds used by the whole process so far (user + system, all threads), from
+/// `/proc/self/stat` at 100 ticks/s; `None` where that file does not exist. Under load, the ratio
+/// of two implementations' CPU times is steadier than the ratio of their wall times.
+fn process_cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
+    let rest = &stat[stat.rfind(')')? + 2..];
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: f64 = fields.get(11)?.parse::<f64>().ok()? + fields.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let argv: Vec<String> = std::env::args().collect();
     let get = |flag: &str| {
@@ -76,7 +88,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .collect();
     let repeats: usize = get("--repeats").and_then(|s| s.parse().ok()).unwrap_or(1);
     let spec = spec();
-    let ppo_cfg = PpoConfig::default();
+    let mut ppo_cfg = PpoConfig::default();
+    // `--epochs N` shortens the update for profiling (the shapes stay the same).
+    if let Some(e) = get("--epochs").and_then(|s| s.parse().ok()) {
+        ppo_cfg.num_learning_epochs = e;
+    }
     let flops = update_flops(&ppo_cfg);
     let samples = (ENVS * ppo_cfg.num_steps_per_env) as f64;
     println!("update: 2 agents, [512,256,128] ELU, obs {ACTOR_OBS}/{CRITIC_OBS}, {ENVS} envs x {} steps, {} epochs x {} mini-batches; {:.2} TFLOP per update",
@@ -130,10 +146,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             ppo.compute_returns(&out.obs)?;
             let roll = roll.elapsed().as_secs_f64();
             let start = Instant::now();
+            let cpu0 = process_cpu_seconds();
             let stats = ppo.update(&mut rng)?;
             let secs = start.elapsed().as_secs_f64();
+            let cpu = match (cpu0, process_cpu_seconds()) {
+                (Some(a), Some(b)) => format!("{:.2} s", b - a),
+                _ => "n/a".into(),
+            };
             println!(
-                "threads {t} ({par:?}): update {secs:.2} s, {:.0} rollout samples/s ({:.0} sample-gradients/s), {:.1} GFLOP/s; policy inference of the rollout {roll:.2} s; kl {:.4}",
+                "threads {t} ({par:?}): update {secs:.2} s (cpu {cpu}), {:.0} rollout samples/s ({:.0} sample-gradients/s), {:.1} GFLOP/s; policy inference of the rollout {roll:.2} s; kl {:.4}",
                 samples / secs,
                 samples * ppo_cfg.num_learning_epochs as f64 / secs,
                 flops / secs / 1e9,

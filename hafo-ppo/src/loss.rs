@@ -49,15 +49,27 @@ pub fn gaussian_entropy<T: Scalar>(std: &[T]) -> f64 {
 pub fn gaussian_kl<T: Scalar>(old_mean: &[T], old_std: &[T], mean: &[T], std: &[T]) -> f64 {
     let dim = std.len();
     let batch = mean.len() / dim.max(1);
-    let mut total = 0.0;
-    for i in 0..batch {
+    // The σ terms are the same for every sample: once per dimension, times the batch.
+    let mut sigma_terms = 0.0;
+    let mut inv_denom = Vec::with_capacity(dim);
+    for j in 0..dim {
+        let (s, so) = (std[j].to_f64(), old_std[j].to_f64());
+        let denom = 2.0 * s * s + 1e-5;
+        sigma_terms += (s / so + 1e-5).ln() + so * so / denom - 0.5;
+        inv_denom.push(1.0 / denom);
+    }
+    // The mean terms (μ_old − μ)² / (2σ² + 1e-5), summed over samples and dimensions.
+    let mut mean_terms = 0.0;
+    for (mo, mu) in old_mean.chunks_exact(dim).zip(mean.chunks_exact(dim)) {
         for j in 0..dim {
-            let (s, so) = (std[j].to_f64(), old_std[j].to_f64());
-            let dm = old_mean[i * dim + j].to_f64() - mean[i * dim + j].to_f64();
-            total += (s / so + 1e-5).ln() + (so * so + dm * dm) / (2.0 * s * s + 1e-5) - 0.5;
+            let dm = mo[j].to_f64() - mu[j].to_f64();
+            mean_terms += dm * dm * inv_denom[j];
         }
     }
-    total / batch.max(1) as f64
+    if batch == 0 {
+        return 0.0;
+    }
+    sigma_terms + mean_terms / batch as f64
 }
 
 /// Derivative of `max(a, b)` given the derivatives of its arms (ties split evenly).

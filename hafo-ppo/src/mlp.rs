@@ -7,6 +7,12 @@
 //! `dW = dY^T X`, `db = sum_rows(dY)`, `dX = dY W`, then `dX *= act'(X)`. Matrix products go through
 //! `faer::linalg::matmul::matmul` into preallocated buffers; the bias/activation passes are fused
 //! loops compiled for AVX2+FMA when the CPU has it.
+//!
+//! Both passes walk the batch in blocks of [`Mlp::block_rows`] rows (512 by default) and run every
+//! layer on one block before the next, so a block's activations are still in the core's cache when
+//! the element-wise pass after each product reads them. The weight gradient is accumulated over
+//! the blocks (`dW += dY_blockᵀ X_block`), the bias gradient is summed in the same pass that applies
+//! the activation derivative.
 
 use crate::error::PpoError;
 use crate::rng::Rng;
@@ -109,12 +115,17 @@ pub struct Mlp<T: Scalar> {
     offsets: Vec<usize>,
     /// `acts[0]` = input copy, `acts[l + 1]` = output of layer `l`, each `[capacity][size]`.
     acts: Vec<Vec<T>>,
-    /// Two back-propagation buffers `[capacity][max width]`.
+    /// Two back-propagation buffers `[block_rows][max width]`.
     scratch: [Vec<T>; 2],
     batch: usize,
     capacity: usize,
+    block_rows: usize,
     par: Par,
 }
+
+/// Default rows per block of the blocked passes: a 512-wide block is 1 MiB in f32, so the block's
+/// input and output stay in a 2 MiB L2 cache.
+pub const DEFAULT_BLOCK_ROWS: usize = 512;
 
 impl<T: Scalar> Mlp<T> {
     /// Builds a network with layer widths `sizes = [input, hidden..., output]`.
@@ -147,6 +158,7 @@ impl<T: Scalar> Mlp<T> {
             scratch: [Vec::new(), Vec::new()],
             batch: 0,
             capacity: 0,
+            block_rows: DEFAULT_BLOCK_ROWS,
             par: Par::Seq,
         };
         mlp.initialise(init, rng);
@@ -191,6 +203,18 @@ impl<T: Scalar> Mlp<T> {
     /// Sets the faer parallelism of the matrix products.
     pub fn set_par(&mut self, par: Par) {
         self.par = par;
+    }
+
+    /// Rows per block of the blocked forward and backward passes.
+    pub fn block_rows(&self) -> usize {
+        self.block_rows
+    }
+
+    /// Sets the rows per block (at least 1). Results differ from another block size only by the
+    /// rounding of the weight-gradient sums.
+    pub fn set_block_rows(&mut self, rows: usize) {
+        self.block_rows = rows.max(1);
+        self.capacity = 0;
     }
 
     /// Layer widths `[input, hidden..., output]`.
@@ -253,8 +277,9 @@ impl<T: Scalar> Mlp<T> {
             buf.resize(batch * width, T::from_f64(0.0));
         }
         let widest = *self.sizes.iter().max().unwrap_or(&1);
+        let rows = self.block_rows.min(batch);
         for buf in &mut self.scratch {
-            buf.resize(batch * widest, T::from_f64(0.0));
+            buf.resize(rows * widest, T::from_f64(0.0));
         }
         self.capacity = batch;
     }
@@ -265,31 +290,36 @@ impl<T: Scalar> Mlp<T> {
         crate::error::check_len("mlp input", batch * self.input_dim(), x.len())?;
         self.ensure_capacity(batch);
         self.batch = batch;
-        self.acts[0][..x.len()].copy_from_slice(x);
         let layers = self.num_layers();
-        for l in 0..layers {
-            let (n_in, n_out) = (self.sizes[l], self.sizes[l + 1]);
-            let (w, b) = self.layer_ranges(l);
-            let (lo, hi) = self.acts.split_at_mut(l + 1);
-            let input = MatRef::from_row_major_slice(&lo[l][..batch * n_in], batch, n_in);
-            let out = &mut hi[0][..batch * n_out];
-            let weight = MatRef::from_row_major_slice(&self.params[w], n_out, n_in);
-            // Y = X W^T.
-            matmul(
-                MatMut::from_row_major_slice_mut(out, batch, n_out),
-                Accum::Replace,
-                input,
-                weight.transpose(),
-                T::from_f64(1.0),
-                self.par,
-            );
-            // Y = act(Y + b), identity on the output layer.
-            let act = if l + 1 == layers {
-                Activation::Identity
-            } else {
-                self.activation
-            };
-            crate::kernels::bias_activation(out, &self.params[b], act);
+        let n0 = self.sizes[0];
+        // All layers on one block of rows before the next block.
+        for r0 in (0..batch).step_by(self.block_rows) {
+            let rows = self.block_rows.min(batch - r0);
+            self.acts[0][r0 * n0..(r0 + rows) * n0].copy_from_slice(&x[r0 * n0..(r0 + rows) * n0]);
+            for l in 0..layers {
+                let (n_in, n_out) = (self.sizes[l], self.sizes[l + 1]);
+                let (w, b) = self.layer_ranges(l);
+                let (lo, hi) = self.acts.split_at_mut(l + 1);
+                let input = &lo[l][r0 * n_in..(r0 + rows) * n_in];
+                let out = &mut hi[0][r0 * n_out..(r0 + rows) * n_out];
+                let weight = MatRef::from_row_major_slice(&self.params[w], n_out, n_in);
+                // Y = X W^T.
+                matmul(
+                    MatMut::from_row_major_slice_mut(out, rows, n_out),
+                    Accum::Replace,
+                    MatRef::from_row_major_slice(input, rows, n_in),
+                    weight.transpose(),
+                    T::from_f64(1.0),
+                    self.par,
+                );
+                // Y = act(Y + b), identity on the output layer.
+                let act = if l + 1 == layers {
+                    Activation::Identity
+                } else {
+                    self.activation
+                };
+                crate::kernels::bias_activation(out, &self.params[b], act);
+            }
         }
         Ok(&self.acts[layers][..batch * self.output_dim()])
     }
@@ -303,49 +333,68 @@ impl<T: Scalar> Mlp<T> {
     /// overwrites [`Mlp::grads`] with dL/dθ.
     pub fn backward(&mut self, d_out: &[T]) -> Result<(), PpoError> {
         let batch = self.batch;
-        crate::error::check_len(
-            "mlp output gradient",
-            batch * self.output_dim(),
-            d_out.len(),
-        )?;
+        let n_last = self.output_dim();
+        crate::error::check_len("mlp output gradient", batch * n_last, d_out.len())?;
         let layers = self.num_layers();
-        let [cur, next] = &mut self.scratch;
-        cur[..d_out.len()].copy_from_slice(d_out);
-        let (mut cur, mut next) = (cur, next);
-        for l in (0..layers).rev() {
-            let (n_in, n_out) = (self.sizes[l], self.sizes[l + 1]);
-            let w = self.offsets[l]..self.offsets[l] + n_in * n_out;
-            let b = w.end..w.end + n_out;
-            let delta = &cur[..batch * n_out];
-            let delta_m = MatRef::from_row_major_slice(delta, batch, n_out);
-            let input = MatRef::from_row_major_slice(&self.acts[l][..batch * n_in], batch, n_in);
-            // dW = dY^T X.
-            matmul(
-                MatMut::from_row_major_slice_mut(&mut self.grads[w.clone()], n_out, n_in),
-                Accum::Replace,
-                delta_m.transpose(),
-                input,
-                T::from_f64(1.0),
-                self.par,
+        // Bias gradients are sums over all blocks.
+        for l in 0..layers {
+            let (_, b) = self.layer_ranges(l);
+            self.grads[b].fill(T::from_f64(0.0));
+        }
+        for (block, r0) in (0..batch).step_by(self.block_rows).enumerate() {
+            let rows = self.block_rows.min(batch - r0);
+            // The first block overwrites the weight gradients, later blocks add to them.
+            let accum = if block == 0 {
+                Accum::Replace
+            } else {
+                Accum::Add
+            };
+            let [cur, next] = &mut self.scratch;
+            let (mut cur, mut next) = (cur, next);
+            cur[..rows * n_last].copy_from_slice(&d_out[r0 * n_last..(r0 + rows) * n_last]);
+            let b_last = self.offsets[layers - 1] + self.sizes[layers - 1] * n_last;
+            crate::kernels::column_sums_add(
+                &cur[..rows * n_last],
+                &mut self.grads[b_last..b_last + n_last],
             );
-            // db = column sums of dY.
-            crate::kernels::column_sums(delta, n_out, &mut self.grads[b]);
-            if l == 0 {
-                break;
+            for l in (0..layers).rev() {
+                let (n_in, n_out) = (self.sizes[l], self.sizes[l + 1]);
+                let w = self.offsets[l]..self.offsets[l] + n_in * n_out;
+                let delta_m = MatRef::from_row_major_slice(&cur[..rows * n_out], rows, n_out);
+                let input = &self.acts[l][r0 * n_in..(r0 + rows) * n_in];
+                // dW (+)= dY^T X.
+                matmul(
+                    MatMut::from_row_major_slice_mut(&mut self.grads[w.clone()], n_out, n_in),
+                    accum,
+                    delta_m.transpose(),
+                    MatRef::from_row_major_slice(input, rows, n_in),
+                    T::from_f64(1.0),
+                    self.par,
+                );
+                if l == 0 {
+                    break;
+                }
+                // dX = dY W, then through the activation of the layer below, adding the
+                // column sums (that layer's bias gradient) in the same pass.
+                let weight = MatRef::from_row_major_slice(&self.params[w], n_out, n_in);
+                let dx = &mut next[..rows * n_in];
+                matmul(
+                    MatMut::from_row_major_slice_mut(dx, rows, n_in),
+                    Accum::Replace,
+                    delta_m,
+                    weight,
+                    T::from_f64(1.0),
+                    self.par,
+                );
+                let b_below = self.offsets[l - 1] + self.sizes[l - 1] * n_in;
+                crate::kernels::activation_backward_sums(
+                    dx,
+                    input,
+                    self.activation,
+                    &mut self.grads[b_below..b_below + n_in],
+                );
+                core::mem::swap(&mut cur, &mut next);
             }
-            // dX = dY W, then through the activation of the layer below.
-            let weight = MatRef::from_row_major_slice(&self.params[w], n_out, n_in);
-            let dx = &mut next[..batch * n_in];
-            matmul(
-                MatMut::from_row_major_slice_mut(dx, batch, n_in),
-                Accum::Replace,
-                delta_m,
-                weight,
-                T::from_f64(1.0),
-                self.par,
-            );
-            crate::kernels::activation_backward(dx, &self.acts[l][..batch * n_in], self.activation);
-            core::mem::swap(&mut cur, &mut next);
         }
         Ok(())
     }

@@ -13,9 +13,11 @@ fn rel_err(a: f64, b: f64) -> f64 {
 }
 
 /// `L = Σ w_k y_k` over the network output for random weights `w`: checks dL/dθ for every θ.
-fn check_mlp(sizes: &[usize], act: Activation, init: Init, seed: u64) {
+/// The passes walk the batch of 5 in blocks of `block_rows` rows.
+fn check_mlp(sizes: &[usize], act: Activation, init: Init, seed: u64, block_rows: usize) {
     let mut rng = Rng::new(seed);
     let mut mlp = Mlp::<f64>::new(sizes, act, init, &mut rng).unwrap();
+    mlp.set_block_rows(block_rows);
     let batch = 5;
     let x: Vec<f64> = (0..batch * sizes[0]).map(|_| rng.normal_pair().0).collect();
     let out_dim = *sizes.last().unwrap();
@@ -51,7 +53,8 @@ fn check_mlp(sizes: &[usize], act: Activation, init: Init, seed: u64) {
 
 #[test]
 fn linear_layer_gradients() {
-    check_mlp(&[4, 3], Activation::Elu, Init::TorchDefault, 1);
+    check_mlp(&[4, 3], Activation::Elu, Init::TorchDefault, 1, 512);
+    check_mlp(&[4, 3], Activation::Elu, Init::TorchDefault, 1, 2);
 }
 
 #[test]
@@ -65,16 +68,61 @@ fn hidden_layer_gradients_for_every_activation() {
     .into_iter()
     .enumerate()
     {
-        check_mlp(&[3, 6, 2], act, Init::TorchDefault, 10 + k as u64);
-        check_mlp(
-            &[5, 7, 4, 3],
-            act,
-            Init::Orthogonal {
-                hidden_gain: 2f64.sqrt(),
-                output_gain: 1.0,
-            },
-            20 + k as u64,
-        );
+        // One block, blocks of 2 + 2 + 1 rows, and one row per block.
+        for block_rows in [512, 2, 1] {
+            check_mlp(
+                &[3, 6, 2],
+                act,
+                Init::TorchDefault,
+                10 + k as u64,
+                block_rows,
+            );
+            check_mlp(
+                &[5, 7, 4, 3],
+                act,
+                Init::Orthogonal {
+                    hidden_gain: 2f64.sqrt(),
+                    output_gain: 1.0,
+                },
+                20 + k as u64,
+                block_rows,
+            );
+        }
+    }
+}
+
+#[test]
+fn block_size_changes_only_rounding() {
+    let mut rng = Rng::new(77);
+    let sizes = [6, 9, 5, 3];
+    let base = Mlp::<f64>::new(&sizes, Activation::Elu, Init::TorchDefault, &mut rng).unwrap();
+    let batch = 11;
+    let x: Vec<f64> = (0..batch * 6).map(|_| rng.normal_pair().0).collect();
+    let d: Vec<f64> = (0..batch * 3).map(|_| rng.normal_pair().0).collect();
+    let run = |rows: usize| {
+        let mut m = base.clone();
+        m.set_block_rows(rows);
+        let y = m.forward(&x, batch).unwrap().to_vec();
+        m.backward(&d).unwrap();
+        (y, m.grads().to_vec())
+    };
+    let (y_ref, g_ref) = run(batch);
+    for rows in [1, 3, 4, 10] {
+        let (y, g) = run(rows);
+        // Products may take other kernels for other block shapes, and the gradients are sums
+        // in another order: equal up to rounding.
+        for (a, b) in y.iter().zip(&y_ref) {
+            assert!(
+                (a - b).abs() <= 1e-12 * (1.0 + b.abs()),
+                "{rows}: {a} vs {b}"
+            );
+        }
+        for (a, b) in g.iter().zip(&g_ref) {
+            assert!(
+                (a - b).abs() <= 1e-12 * (1.0 + b.abs()),
+                "{rows}: {a} vs {b}"
+            );
+        }
     }
 }
 
