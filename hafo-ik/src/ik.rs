@@ -1043,6 +1043,9 @@ impl IkSolver {
         for i in 0..m {
             for k in 0..i {
                 let l = g[i * m + k];
+                if l == 0.0 {
+                    continue;
+                }
                 for c in 0..n {
                     y[i * n + c] -= l * y[k * n + c];
                 }
@@ -1052,10 +1055,26 @@ impl IkSolver {
                 y[i * n + c] /= d;
             }
         }
+        // N = I − Σ_i y_iᵀ y_i, row by row of Y (contiguous; the zero columns of a row, joints that do
+        // not move its task, are skipped), upper triangle then mirrored.
+        let p = &mut self.projector;
+        p.iter_mut().for_each(|v| *v = 0.0);
         for a in 0..n {
-            for b in 0..n {
-                let yy: f64 = (0..m).map(|i| y[i * n + a] * y[i * n + b]).sum();
-                self.projector[a * n + b] = if a == b { 1.0 } else { 0.0 } - yy;
+            p[a * n + a] = 1.0;
+        }
+        for row in y[..m * n].chunks_exact(n) {
+            for (a, &ya) in row.iter().enumerate() {
+                if ya == 0.0 {
+                    continue;
+                }
+                for (pb, &yb) in p[a * n + a..(a + 1) * n].iter_mut().zip(&row[a..]) {
+                    *pb -= ya * yb;
+                }
+            }
+        }
+        for a in 0..n {
+            for b in 0..a {
+                p[a * n + b] = p[b * n + a];
             }
         }
         y.truncate(6 * n);
