@@ -22,7 +22,7 @@ use clarabel::solver::{
 };
 
 /// A dense box-constrained QP `min ½ xᵀHx + gᵀx, lower ≤ x ≤ upper`. `h` is row-major `n × n`.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct BoxQp {
     /// Number of variables.
     pub n: usize,
@@ -149,6 +149,14 @@ pub struct ActiveSetSolver {
     rhs: Vec<f64>,
     grad: Vec<f64>,
     step: Vec<f64>,
+    /// Block of each variable (connected components of `H`'s nonzero pattern).
+    block: Vec<usize>,
+    /// Variables of the block being solved, and a search stack.
+    members: Vec<usize>,
+    stack: Vec<usize>,
+    /// The sub-problem of one block and its solution.
+    sub: BoxQp,
+    sub_x: Vec<f64>,
 }
 
 impl ActiveSetSolver {
@@ -158,6 +166,11 @@ impl ActiveSetSolver {
     }
 
     /// Solves `qp` into `x` (length `qp.n`). Exact up to round-off for strictly convex problems.
+    ///
+    /// A box QP whose Hessian is block diagonal (after a permutation) separates into one QP per
+    /// block: the blocks (connected components of `H`'s nonzero pattern, e.g. the two arms of a
+    /// two-hand IK) are solved one by one, each with its own small factorisations. The reported
+    /// iterations and active bounds are summed over the blocks.
     pub fn solve(&mut self, qp: &BoxQp, x: &mut [f64]) -> Result<QpInfo, IkError> {
         let n = qp.n;
         if x.len() != n {
@@ -167,6 +180,87 @@ impl ActiveSetSolver {
                 got: x.len(),
             });
         }
+        // Label the blocks by depth-first search over the nonzero off-diagonal entries.
+        self.block.clear();
+        self.block.resize(n, usize::MAX);
+        let mut blocks = 0;
+        for start in 0..n {
+            if self.block[start] != usize::MAX {
+                continue;
+            }
+            self.block[start] = blocks;
+            self.stack.clear();
+            self.stack.push(start);
+            while let Some(i) = self.stack.pop() {
+                for j in 0..n {
+                    if self.block[j] == usize::MAX
+                        && (qp.h[i * n + j] != 0.0 || qp.h[j * n + i] != 0.0)
+                    {
+                        self.block[j] = blocks;
+                        self.stack.push(j);
+                    }
+                }
+            }
+            blocks += 1;
+        }
+        if blocks <= 1 {
+            return self.solve_dense(qp, x);
+        }
+        // Solve block by block (the workspace buffers are moved out while a block is solved).
+        let (mut sub, mut sub_x) = (
+            std::mem::take(&mut self.sub),
+            std::mem::take(&mut self.sub_x),
+        );
+        let mut members = std::mem::take(&mut self.members);
+        let mut info = QpInfo::default();
+        let mut result = Ok(());
+        for b in 0..blocks {
+            members.clear();
+            members.extend((0..n).filter(|&i| self.block[i] == b));
+            let m = members.len();
+            sub.n = m;
+            sub.h.clear();
+            for &i in &members {
+                sub.h.extend(members.iter().map(|&j| qp.h[i * n + j]));
+            }
+            sub.g.clear();
+            sub.g.extend(members.iter().map(|&i| qp.g[i]));
+            sub.lower.clear();
+            sub.lower.extend(members.iter().map(|&i| qp.lower[i]));
+            sub.upper.clear();
+            sub.upper.extend(members.iter().map(|&i| qp.upper[i]));
+            sub_x.clear();
+            sub_x.resize(m, 0.0);
+            match self.solve_dense(&sub, &mut sub_x) {
+                Ok(part) => {
+                    info.iterations += part.iterations;
+                    info.active_bounds += part.active_bounds;
+                    for (&i, &v) in members.iter().zip(&sub_x) {
+                        x[i] = v;
+                    }
+                }
+                Err(e) => {
+                    // Report the offending variable by its index in the whole problem.
+                    result = Err(match e {
+                        IkError::NotPositiveDefinite { index, pivot } => {
+                            IkError::NotPositiveDefinite {
+                                index: members[index],
+                                pivot,
+                            }
+                        }
+                        other => other,
+                    });
+                    break;
+                }
+            }
+        }
+        (self.sub, self.sub_x, self.members) = (sub, sub_x, members);
+        result.map(|()| info)
+    }
+
+    /// The active-set method on the whole (dense) problem.
+    fn solve_dense(&mut self, qp: &BoxQp, x: &mut [f64]) -> Result<QpInfo, IkError> {
+        let n = qp.n;
         self.resize(n);
 
         // Initial guess: the unconstrained minimiser, clamped; clamped variables start on their bound.
@@ -278,13 +372,14 @@ impl ActiveSetSolver {
 
     /// Sizes the workspace for `n` variables.
     fn resize(&mut self, n: usize) {
+        // (Vec::resize: no allocation once the largest size has been seen.)
         if self.state.len() != n {
-            self.state = vec![Bound::Free; n];
-            self.free = Vec::with_capacity(n);
-            self.factor = vec![0.0; n * n];
-            self.rhs = vec![0.0; n];
-            self.grad = vec![0.0; n];
-            self.step = vec![0.0; n];
+            self.state.resize(n, Bound::Free);
+            self.free.reserve(n);
+            self.factor.resize(n * n, 0.0);
+            self.rhs.resize(n, 0.0);
+            self.grad.resize(n, 0.0);
+            self.step.resize(n, 0.0);
         }
     }
 
@@ -654,5 +749,69 @@ mod tests {
         qp.lower = vec![-1.0];
         let err = QpSolver::new(QpBackend::ActiveSet).solve(&qp, &mut x);
         assert!(matches!(err, Err(IkError::NotPositiveDefinite { .. })));
+    }
+
+    /// Two independent problems interleaved into one block-diagonal problem (variables of the
+    /// second at the odd indices 1, 3, 5, 7, 9, the rest for the first).
+    fn interleaved(a: &BoxQp, b: &BoxQp) -> (BoxQp, Vec<usize>, Vec<usize>) {
+        let n = a.n + b.n;
+        let ib: Vec<usize> = (0..b.n).map(|k| 2 * k + 1).collect();
+        let ia: Vec<usize> = (0..n).filter(|i| !ib.contains(i)).collect();
+        let mut qp = BoxQp::zeros(n);
+        for (part, idx) in [(a, &ia), (b, &ib)] {
+            for (r, &i) in idx.iter().enumerate() {
+                for (c, &j) in idx.iter().enumerate() {
+                    qp.h[i * n + j] = part.h[r * part.n + c];
+                }
+                qp.g[i] = part.g[r];
+                qp.lower[i] = part.lower[r];
+                qp.upper[i] = part.upper[r];
+            }
+        }
+        (qp, ia, ib)
+    }
+
+    #[test]
+    fn block_diagonal_problems_are_solved_block_by_block_exactly() {
+        let mut solver = ActiveSetSolver::new();
+        for seed in 0..50 {
+            let (a, b) = (problem(9, seed), problem(5, seed + 1000));
+            let (qp, ia, ib) = interleaved(&a, &b);
+            let (mut xa, mut xb, mut x) = (vec![0.0; 9], vec![0.0; 5], vec![0.0; 14]);
+            solver.solve(&a, &mut xa).unwrap();
+            solver.solve(&b, &mut xb).unwrap();
+            let info = solver.solve(&qp, &mut x).unwrap();
+            // The same solution as the two problems alone, and optimal for the whole.
+            for (k, &i) in ia.iter().enumerate() {
+                assert!((x[i] - xa[k]).abs() < 1e-12, "seed {seed}");
+            }
+            for (k, &i) in ib.iter().enumerate() {
+                assert!((x[i] - xb[k]).abs() < 1e-12, "seed {seed}");
+            }
+            assert!(qp.kkt_residual(&x) < 1e-9);
+            let bound = |v: f64, lo: f64, hi: f64| v <= lo + 1e-12 || v >= hi - 1e-12;
+            let active = (0..14)
+                .filter(|&i| bound(x[i], qp.lower[i], qp.upper[i]))
+                .count();
+            assert_eq!(info.active_bounds, active, "seed {seed}");
+        }
+    }
+
+    #[test]
+    fn an_indefinite_block_is_reported_by_its_index_in_the_whole_problem() {
+        let (a, mut b) = (problem(9, 1), problem(5, 2));
+        // Make the second problem's third variable (index 5 in the whole) indefinite.
+        for c in 0..5 {
+            b.h[2 * 5 + c] = 0.0;
+            b.h[c * 5 + 2] = 0.0;
+        }
+        b.h[2 * 5 + 2] = -1.0;
+        let (qp, _, ib) = interleaved(&a, &b);
+        let mut x = vec![0.0; 14];
+        let err = ActiveSetSolver::new().solve(&qp, &mut x);
+        assert!(
+            matches!(err, Err(IkError::NotPositiveDefinite { index, .. }) if index == ib[2]),
+            "{err:?}"
+        );
     }
 }
