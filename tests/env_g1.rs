@@ -294,3 +294,85 @@ fn ppo_smoke_run_completes() {
         }
     }
 }
+
+/// A small runner on the default (forces, randomisation, curriculum all on) configuration.
+fn small_runner(seed: u64) -> Runner<HafoG1Env> {
+    let cfg = HafoEnvConfig {
+        num_envs: 4,
+        seed,
+        random_initial_episode_length: true,
+        threads: 1,
+        ..HafoEnvConfig::default()
+    };
+    let env = HafoG1Env::new(cfg).unwrap();
+    let net = NetworkConfig {
+        actor_hidden: vec![16],
+        critic_hidden: vec![16],
+        ..NetworkConfig::default()
+    };
+    let train = TrainConfig {
+        ppo: PpoConfig {
+            num_steps_per_env: 24,
+            ..PpoConfig::default()
+        },
+        agents: vec![net.clone(), net],
+        threads: 1,
+        ..TrainConfig::default()
+    };
+    let runner_cfg = RunnerConfig {
+        seed,
+        print_interval: 0,
+        ..RunnerConfig::default()
+    };
+    Runner::new(env, train, runner_cfg).unwrap()
+}
+
+#[test]
+fn resumed_training_is_bit_identical_to_an_uninterrupted_run() {
+    let dir = std::env::temp_dir().join(format!("hafo_env_resume_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let ckpt = dir.join("ckpt.safetensors");
+    // Uninterrupted: 3 iterations, checkpoint after the first 2 (24 steps × 4 envs, forces on; episodes
+    // end and reset inside the window thanks to the random initial episode lengths).
+    let mut a = small_runner(11);
+    a.learn(2).unwrap();
+    a.save_checkpoint(&ckpt).unwrap();
+    let tail_a: Vec<_> = a
+        .learn(2)
+        .unwrap()
+        .iter()
+        .map(|m| m.without_timing())
+        .collect();
+    let (qa, va) = {
+        let (q, v) = a.env.robot_state(3).unwrap();
+        (q.to_vec(), v.to_vec())
+    };
+    // Resumed: a fresh runner restores the checkpoint, environment included.
+    let mut b = small_runner(11);
+    assert!(
+        b.load_checkpoint(&ckpt).unwrap(),
+        "environment state not restored"
+    );
+    let tail_b: Vec<_> = b
+        .learn(2)
+        .unwrap()
+        .iter()
+        .map(|m| m.without_timing())
+        .collect();
+    assert_eq!(tail_a, tail_b);
+    let (qb, vb) = b.env.robot_state(3).unwrap();
+    assert_eq!((qa.as_slice(), va.as_slice()), (qb, vb));
+    assert_eq!(a.env.curriculum().levels(), b.env.curriculum().levels());
+    // A state saved for another seed or batch size is refused with an error.
+    let state = a.env.save_state().unwrap();
+    let mut other = HafoG1Env::new(HafoEnvConfig {
+        num_envs: 3,
+        ..HafoEnvConfig::default()
+    })
+    .unwrap();
+    assert!(matches!(
+        other.load_state(&state),
+        Err(HafoError::InvalidConfig { .. })
+    ));
+    std::fs::remove_dir_all(&dir).ok();
+}

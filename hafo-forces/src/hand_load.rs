@@ -260,7 +260,7 @@ pub struct HandInput<'a> {
 }
 
 /// Per-hand random draws, renewed at each resample.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 struct HandDraw {
     weights: Vector3<f64>,
     zero_mask: [bool; 3],
@@ -275,7 +275,7 @@ struct HandDraw {
 /// `F_k = clip(z_k · (w_k (lo_k + (hi_k − lo_k) φ) · s + U(0, j)), lo_k, hi_k)`, where `[lo, hi]` are the static
 /// bounds tightened by the arm's torque limits, `w` the axis weights, `φ` the phase, `s` the curriculum level and
 /// `z_k ∈ {0, 1}` the zeroing mask.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct HandLoads {
     config: HandLoadConfig,
     rng: ForceRng,

@@ -49,7 +49,7 @@ pub struct VelocityChange {
 }
 
 /// Random velocity impulses: at random intervals the horizontal velocity is set to (or incremented by) a uniform draw.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct VelocityPush {
     config: VelocityPushConfig,
     rng: ForceRng,

@@ -154,7 +154,7 @@ pub struct Cycle {
 }
 
 /// A seeded on/off gate; multiply a model's wrench by [`Activation::gain`].
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Activation {
     config: ActivationConfig,
     rng: ForceRng,

@@ -266,7 +266,7 @@ impl Default for SuspensionRanges {
 }
 
 /// Seeded sampler of [`AnchorSchedule::suspension`] schedules from [`SuspensionRanges`].
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ScheduleSampler {
     ranges: SuspensionRanges,
     rng: ForceRng,

@@ -73,7 +73,7 @@ fn cap_parts(a: Vector3<f64>, b: Vector3<f64>, cap: Option<f64>) -> (Vector3<f64
 
 /// Virtual spring-damper `F = K_p (x_des − x) + K_d (ẋ_des − ẋ)` at a body point (paper Eq. 4, the force side of
 /// `m ẍ = F + f_ext`). `x` is the attachment point, `ẋ = v + ω × r` its velocity.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SpringDamper {
     config: SpringDamperConfig,
 }

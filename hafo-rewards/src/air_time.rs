@@ -1,6 +1,7 @@
 //! legged_gym's per-foot air-time bookkeeping, so the stateless feet_air_time term can be fed from contact forces.
 
 use crate::error::RewardError;
+use serde::{Deserialize, Serialize};
 
 /// Tracks each foot's air time across steps of one environment, the way legged_gym does, and exposes the two inputs
 /// the feet_air_time term reads: the air time at this step and whether the foot touched down this step.
@@ -18,7 +19,7 @@ use crate::error::RewardError;
 /// assert_eq!(t.first_contact(), &[true]);
 /// assert_eq!(t.air_time(), &[0.5]);
 /// ```
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AirTimeTracker {
     /// Vertical force above which a foot is in contact (legged_gym: 1 N).
     contact_threshold: f64,

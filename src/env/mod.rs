@@ -471,11 +471,79 @@ impl HafoG1Env {
     }
 }
 
+/// The serialised state of a whole batch (see [`VecEnv::save_state`]).
+#[derive(serde::Serialize, serde::Deserialize)]
+struct BatchSnapshot {
+    format: String,
+    num_envs: usize,
+    seed: u64,
+    curriculum: ForceCurriculum,
+    sim_errors: u64,
+    first_reset: bool,
+    envs: Vec<state::EnvSnapshot>,
+}
+
+/// Format tag of [`BatchSnapshot`].
+const SNAPSHOT_FORMAT: &str = "hafo G1 env state v1";
+
 impl VecEnv for HafoG1Env {
     type Error = HafoError;
 
     fn spec(&self) -> &EnvSpec {
         &self.spec
+    }
+
+    /// The complete state of every environment (simulation, random streams, episode bookkeeping) and the
+    /// force curriculum, as JSON (f64 values round-trip exactly), for bit-identical resume.
+    fn save_state(&self) -> Option<Vec<u8>> {
+        let snap = BatchSnapshot {
+            format: SNAPSHOT_FORMAT.into(),
+            num_envs: self.envs.len(),
+            seed: self.cfg.seed,
+            curriculum: self.curriculum.clone(),
+            sim_errors: self.sim_errors,
+            first_reset: self.first_reset,
+            envs: self.envs.iter().map(|e| e.snapshot()).collect(),
+        };
+        serde_json::to_vec(&snap).ok()
+    }
+
+    /// Restores a [`VecEnv::save_state`] of an environment built with the same configuration.
+    fn load_state(&mut self, state: &[u8]) -> Result<bool, HafoError> {
+        let bad = |reason: String| HafoError::InvalidConfig {
+            field: "saved environment state",
+            value: reason,
+            reason: "not a state of this environment configuration",
+        };
+        let snap: BatchSnapshot = serde_json::from_slice(state).map_err(|e| bad(e.to_string()))?;
+        if snap.format != SNAPSHOT_FORMAT {
+            return Err(bad(format!("format {:?}", snap.format)));
+        }
+        if snap.num_envs != self.envs.len() || snap.envs.len() != self.envs.len() {
+            return Err(bad(format!(
+                "{} environments saved, {} built",
+                snap.num_envs,
+                self.envs.len()
+            )));
+        }
+        if snap.seed != self.cfg.seed {
+            return Err(bad(format!(
+                "seed {} saved, {} configured",
+                snap.seed, self.cfg.seed
+            )));
+        }
+        let ctx = Context {
+            cfg: &self.cfg,
+            layout: &self.layout,
+            rewards: &self.rewards,
+        };
+        for (e, s) in self.envs.iter_mut().zip(snap.envs) {
+            e.restore(s, &ctx)?;
+        }
+        self.curriculum = snap.curriculum;
+        self.sim_errors = snap.sim_errors;
+        self.first_reset = snap.first_reset;
+        Ok(true)
     }
 
     fn reset(&mut self, out: &mut StepBuffers) -> Result<(), HafoError> {

@@ -4,11 +4,12 @@
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
 
 use super::config::ReferenceConfig;
 
 /// One joint's trajectory `c + Σₖ Aₖ sin(2π fₖ t + φₖ)`.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 struct JointWave {
     centre: f64,
     /// (amplitude, angular frequency 2πf, phase) per sinusoid.
@@ -16,7 +17,7 @@ struct JointWave {
 }
 
 /// The arm reference of one environment for one episode.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ArmReference {
     joints: Vec<JointWave>,
 }

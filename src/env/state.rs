@@ -12,6 +12,7 @@ use hafo_rewards::{AirTimeTracker, RewardSnapshot};
 use nalgebra::{Rotation3, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
 
 use super::reference::ArmReference;
 use super::robot::{uniform, NUM_JOINTS, NUM_LOWER, NUM_UPPER};
@@ -90,6 +91,50 @@ pub(crate) struct EnvState {
     pub obs_actor: Vec<f32>,
     /// Privileged observations.
     pub obs_critic: Vec<f32>,
+}
+
+/// Everything of an [`EnvState`] that carries over from one step to the next (for exact resume): the
+/// simulation state, every random stream and all episode bookkeeping. Buffers recomputed at every step or
+/// observation (kinematics, observations, reward snapshot) are not part of it.
+#[derive(Serialize, Deserialize)]
+pub(crate) struct EnvSnapshot {
+    q: Vec<f64>,
+    v: Vec<f64>,
+    sim_time: f64,
+    pd: [Vec<f64>; 5],
+    warm_start: hafo_dynamics::sim::WarmStart,
+    rng: ChaCha8Rng,
+    command: [f64; 3],
+    stand: bool,
+    reference: ArmReference,
+    ref_raw: [f64; NUM_UPPER],
+    ref_alpha: [f64; NUM_UPPER],
+    applied_reference: [f64; NUM_UPPER],
+    actions: [f64; NUM_JOINTS],
+    last_actions: [f64; NUM_JOINTS],
+    targets: [f64; NUM_JOINTS],
+    delay: bool,
+    time: f64,
+    episode_steps: u64,
+    steps_this_episode: u64,
+    level: f64,
+    sampler: ScheduleSampler,
+    schedule: AnchorSchedule,
+    schedule_t: f64,
+    activation: Activation,
+    hands: HandLoads,
+    push: VelocityPush,
+    spring_force: Vector3<f64>,
+    hand_forces: [Vector3<f64>; 2],
+    spring_on_steps: u64,
+    scenario: Scenario,
+    air: AirTimeTracker,
+    prev_dof_vel: [f64; NUM_JOINTS],
+    last_reward: (f64, f64),
+    episode_reward: (f64, f64),
+    done: bool,
+    time_out: bool,
+    failed: bool,
 }
 
 /// World pose and twist of a frame rigidly attached to `body` at `placement`.
@@ -230,6 +275,118 @@ impl EnvState {
     /// Episode time (s).
     pub fn time(&self) -> f64 {
         self.time
+    }
+
+    /// The state that carries over between steps (see [`EnvSnapshot`]).
+    pub fn snapshot(&self) -> EnvSnapshot {
+        let pd = &self.sd.pd;
+        EnvSnapshot {
+            q: self.sd.q.as_slice().to_vec(),
+            v: self.sd.v.as_slice().to_vec(),
+            sim_time: self.sd.time,
+            pd: [
+                pd.kp.clone(),
+                pd.kd.clone(),
+                pd.q_target.clone(),
+                pd.v_target.clone(),
+                pd.tau_ff.clone(),
+            ],
+            warm_start: self.sd.warm_start(),
+            rng: self.rng.clone(),
+            command: self.command,
+            stand: self.stand,
+            reference: self.reference.clone(),
+            ref_raw: self.ref_raw,
+            ref_alpha: self.ref_alpha,
+            applied_reference: self.applied_reference,
+            actions: self.actions,
+            last_actions: self.last_actions,
+            targets: self.targets,
+            delay: self.delay,
+            time: self.time,
+            episode_steps: self.episode_steps,
+            steps_this_episode: self.steps_this_episode,
+            level: self.level,
+            sampler: self.sampler.clone(),
+            schedule: self.schedule.clone(),
+            schedule_t: self.schedule_t,
+            activation: self.activation.clone(),
+            hands: self.hands.clone(),
+            push: self.push.clone(),
+            spring_force: self.spring_force,
+            hand_forces: self.hand_forces,
+            spring_on_steps: self.spring_on_steps,
+            scenario: self.scenario,
+            air: self.air.clone(),
+            prev_dof_vel: self.prev_dof_vel,
+            last_reward: self.last_reward,
+            episode_reward: self.episode_reward,
+            done: self.done,
+            time_out: self.time_out,
+            failed: self.failed,
+        }
+    }
+
+    /// Restores a [`EnvState::snapshot`] and recomputes kinematics and observations.
+    ///
+    /// # Errors
+    /// A snapshot whose vector sizes do not fit this environment's robot.
+    pub fn restore(&mut self, s: EnvSnapshot, ctx: &Context) -> Result<(), HafoError> {
+        let (nq, nv, na) = (self.sd.q.len(), self.sd.v.len(), self.sd.pd.kp.len());
+        let sizes_ok = s.q.len() == nq && s.v.len() == nv && s.pd.iter().all(|p| p.len() == na);
+        if !sizes_ok {
+            return Err(HafoError::BadLength {
+                what: "saved environment state (q, v or PD vectors)",
+                got: s.q.len(),
+                expected: nq,
+            });
+        }
+        self.sd.q.as_mut_slice().copy_from_slice(&s.q);
+        self.sd.v.as_mut_slice().copy_from_slice(&s.v);
+        self.sd.time = s.sim_time;
+        let [kp, kd, qt, vt, ff] = s.pd;
+        self.sd.pd.kp = kp;
+        self.sd.pd.kd = kd;
+        self.sd.pd.q_target = qt;
+        self.sd.pd.v_target = vt;
+        self.sd.pd.tau_ff = ff;
+        self.sd.set_warm_start(&s.warm_start);
+        self.rng = s.rng;
+        self.command = s.command;
+        self.stand = s.stand;
+        self.reference = s.reference;
+        self.ref_raw = s.ref_raw;
+        self.ref_alpha = s.ref_alpha;
+        self.applied_reference = s.applied_reference;
+        self.actions = s.actions;
+        self.last_actions = s.last_actions;
+        self.targets = s.targets;
+        self.delay = s.delay;
+        self.time = s.time;
+        self.episode_steps = s.episode_steps;
+        self.steps_this_episode = s.steps_this_episode;
+        self.level = s.level;
+        self.sampler = s.sampler;
+        self.schedule = s.schedule;
+        self.schedule_t = s.schedule_t;
+        self.activation = s.activation;
+        self.hands = s.hands;
+        self.push = s.push;
+        self.spring_force = s.spring_force;
+        self.hand_forces = s.hand_forces;
+        self.spring_on_steps = s.spring_on_steps;
+        self.scenario = s.scenario;
+        self.air = s.air;
+        self.prev_dof_vel = s.prev_dof_vel;
+        self.last_reward = s.last_reward;
+        self.episode_reward = s.episode_reward;
+        self.done = s.done;
+        self.time_out = s.time_out;
+        self.failed = s.failed;
+        self.failure = None;
+        self.sd.clear_external_wrenches();
+        self.observe(ctx);
+        Ok(())
     }
 
     /// Progressive-imitation gain α at the current episode time.

@@ -23,4 +23,5 @@ pub use contact::{ConeKind, ConicProgram, ContactParams, PgsSettings, SolImp, So
 pub use error::{SimBuildError, StepError};
 pub use step::{
     step, ContactForce, ExternalWrench, Integrator, Sim, SimConfig, SimData, SimModel, SolverKind,
+    WarmStart,
 };
