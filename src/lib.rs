@@ -1,5 +1,7 @@
 //! `hafo`: the glue of hafo-rs. Re-exports the workspace crates and provides the HAFO G1 training
-//! environment ([`env::HafoG1Env`], a [`hafo_ppo::VecEnv`]).
+//! environment ([`env::HafoG1Env`], a [`hafo_ppo::VecEnv`] with exact checkpoint/resume of its state) and the
+//! paper's simulation evaluation protocols ([`eval`]: Table 1 hand loads, Table 2 suspension, Figure 4
+//! thrusts) for exported policies.
 pub use hafo_dynamics as dynamics;
 pub use hafo_forces as forces;
 pub use hafo_ik as ik;
