@@ -8,7 +8,10 @@ a learned std parameter, one AdamW per network (lr 1e-3, weight decay 0.01), 409
 steps, 5 epochs x 4 mini-batches, clipped surrogate and value losses, entropy 0.01, gradient
 norm clip 1.0 per network, KL-adaptive learning rate checked on every mini-batch.
 
-Usage: python ppo_torch.py [--threads 1,2] [--repeats 1]
+Usage: python ppo_torch.py [--threads 1,2] [--repeats 1] [--epochs 5]
+
+Prints the wall time of each update and the process CPU time (all threads), which is the steadier
+figure to compare with the Rust side's `cpu` when the machine is shared.
 """
 import argparse
 import time
@@ -84,11 +87,11 @@ def update_agent(agent, obs, cobs, idx, desired_kl=0.01, clip=0.2):
     agent.critic_opt.step()
 
 
-def update(agents, obs, cobs):
+def update(agents, obs, cobs, epochs=EPOCHS):
     n = ENVS * STEPS
     mb = n // MINI_BATCHES
     perm = torch.randperm(n)
-    for _ in range(EPOCHS):
+    for _ in range(epochs):
         for b in range(MINI_BATCHES):
             idx = perm[b * mb:(b + 1) * mb]
             o, c = obs[idx], cobs[idx]
@@ -100,6 +103,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--threads", default="1,2")
     ap.add_argument("--repeats", type=int, default=1)
+    ap.add_argument("--epochs", type=int, default=EPOCHS, help="shorter updates for profiling")
     args = ap.parse_args()
     torch.manual_seed(0)
     print(f"torch {torch.__version__}")
@@ -113,12 +117,12 @@ def main():
         for agent in agents:
             update_agent(agent, obs[idx], cobs[idx], idx)
         for _ in range(args.repeats):
-            start = time.perf_counter()
-            update(agents, obs, cobs)
-            secs = time.perf_counter() - start
+            start, cpu0 = time.perf_counter(), time.process_time()
+            update(agents, obs, cobs, args.epochs)
+            secs, cpu = time.perf_counter() - start, time.process_time() - cpu0
             samples = ENVS * STEPS
-            print(f"threads {t}: update {secs:.2f} s, {samples / secs:.0f} rollout samples/s "
-                  f"({samples * EPOCHS / secs:.0f} sample-gradients/s)")
+            print(f"threads {t}: update {secs:.2f} s (cpu {cpu:.2f} s), {samples / secs:.0f} rollout samples/s "
+                  f"({samples * args.epochs / secs:.0f} sample-gradients/s)")
 
 
 if __name__ == "__main__":
