@@ -2,7 +2,7 @@
 //! 2 agents, 4 networks [512, 256, 128] ELU, actor obs 111 (shared), critic obs 120 (shared),
 //! actions 15 + 14, 4096 envs × 24 steps, 5 epochs × 4 mini-batches.
 //!
-//! `cargo run --release -p hafo-ppo --example bench_update [-- --threads 1,2 --repeats 1 --epochs 5]`
+//! `cargo run --release -p hafo-ppo --example bench_update [-- --threads 1,2 --repeats 1 --epochs 5 --block-rows 512]`
 
 use hafo_ppo::MultiAgentPpo;
 use hafo_ppo::{
@@ -109,6 +109,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for (t, par) in modes {
         let net = |std| NetworkConfig {
             init_std: std,
+            block_rows: get("--block-rows")
+                .and_then(|s| s.parse().ok())
+                .unwrap_or(NetworkConfig::default().block_rows),
             ..Default::default()
         };
         let cfg = TrainConfig {

@@ -75,6 +75,9 @@ pub struct NetworkConfig {
     pub actor_init: Init,
     /// Weight initialisation of the critic.
     pub critic_init: Init,
+    /// Rows per block of the networks' blocked forward and backward passes (docs/ppo.md item 5);
+    /// changes speed and the rounding of gradient sums only.
+    pub block_rows: usize,
 }
 
 impl Default for NetworkConfig {
@@ -86,6 +89,7 @@ impl Default for NetworkConfig {
             init_std: 1.0,
             actor_init: Init::TorchDefault,
             critic_init: Init::TorchDefault,
+            block_rows: crate::mlp::DEFAULT_BLOCK_ROWS,
         }
     }
 }
@@ -124,24 +128,33 @@ impl MlpActorCritic {
                 reason: "must be finite and positive",
             });
         }
+        if config.block_rows == 0 {
+            return Err(PpoError::InvalidConfig {
+                field: "block_rows",
+                value: config.block_rows.to_string(),
+                reason: "must be positive",
+            });
+        }
         let sizes = |input: usize, hidden: &[usize], out: usize| {
             let mut s = vec![input];
             s.extend_from_slice(hidden);
             s.push(out);
             s
         };
-        let actor = Mlp::new(
+        let mut actor = Mlp::new(
             &sizes(actor_obs, &config.actor_hidden, actions),
             config.activation,
             config.actor_init,
             rng,
         )?;
-        let critic = Mlp::new(
+        let mut critic = Mlp::new(
             &sizes(critic_obs, &config.critic_hidden, 1),
             config.activation,
             config.critic_init,
             rng,
         )?;
+        actor.set_block_rows(config.block_rows);
+        critic.set_block_rows(config.block_rows);
         let actor_opt = AdamW::new(actor.params().len() + actions, adamw);
         let critic_opt = AdamW::new(critic.params().len(), adamw);
         Ok(Self {

@@ -92,6 +92,21 @@ fn bad_configs_are_errors_with_the_value() {
             ..
         })
     ));
+    let net = hafo_ppo::NetworkConfig {
+        block_rows: 0,
+        ..Default::default()
+    };
+    let cfg = TrainConfig {
+        agents: vec![net; 2],
+        ..Default::default()
+    };
+    assert!(matches!(
+        MultiAgentPpo::new(&spec(), &cfg, &mut rng),
+        Err(PpoError::InvalidConfig {
+            field: "block_rows",
+            ..
+        })
+    ));
     let mut bad = spec();
     bad.agents[1].action_start = 0;
     let cfg = TrainConfig {
