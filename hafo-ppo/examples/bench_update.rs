@@ -2,7 +2,7 @@
 //! 2 agents, 4 networks [512, 256, 128] ELU, actor obs 111 (shared), critic obs 120 (shared),
 //! actions 15 + 14, 4096 envs × 24 steps, 5 epochs × 4 mini-batches.
 //!
-//! `cargo run --release -p hafo-ppo --example bench_update [-- --threads 1,2 --repeats 1 --epochs 5 --block-rows 512]`
+//! `cargo run --release -p hafo-ppo --example bench_update [-- --threads 1,2 --repeats 1 --epochs 5 --block-rows 512 --skip-matmul]`
 
 use hafo_ppo::MultiAgentPpo;
 use hafo_ppo::{
@@ -103,7 +103,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             modes.push((1, Parallelism::Agents));
         } else {
             modes.push((t, Parallelism::Agents));
-            modes.push((t, Parallelism::Matmul));
+            if !argv.iter().any(|a| a == "--skip-matmul") {
+                modes.push((t, Parallelism::Matmul));
+            }
         }
     }
     for (t, par) in modes {
