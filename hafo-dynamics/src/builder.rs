@@ -4,7 +4,7 @@ use crate::error::ModelError;
 use crate::geometry::{CollisionGeometry, Geometry};
 use crate::ids::{BodyId, FrameId, JointId};
 use crate::joint::{Axis, JointDynamics, JointKind, JointLimits};
-use crate::model::{Body, Frame, FrameKind, FrameOrBody, Joint, JointType, Model};
+use crate::model::{Body, Frame, FrameKind, FrameOrBody, Joint, JointType, Model, PlacementShape};
 use crate::spatial::{Inertia, SE3};
 use nalgebra::{DVector, Matrix3, SymmetricEigen, Vector3};
 
@@ -584,6 +584,38 @@ impl ModelBuilder {
             supports[i] = s;
         }
         let total_mass = self.bodies[1..].iter().map(|b| b.inertia.mass).sum();
+        // Shapes of the placements, and each dof's chain to the root.
+        let placement_rotation_free = self
+            .joints
+            .iter()
+            .map(|j| j.placement.rotation == nalgebra::Matrix3::identity())
+            .collect();
+        let frame_shape = self
+            .frames
+            .iter()
+            .map(|f| PlacementShape::of(&f.placement))
+            .collect();
+        let mut dof_chain = Vec::new();
+        let mut dof_chain_start = vec![0];
+        for k in 0..nv {
+            let mut i = k;
+            while i != usize::MAX {
+                dof_chain.push(i);
+                i = dof_parent[i];
+            }
+            dof_chain_start.push(dof_chain.len());
+        }
+        // Subtree sizes per dof; contiguous when every dof after k within its size descends from k.
+        let mut dof_subtree = vec![1usize; nv];
+        for k in (0..nv).rev() {
+            if dof_parent[k] != usize::MAX {
+                dof_subtree[dof_parent[k]] += dof_subtree[k];
+            }
+        }
+        let contiguous_subtrees = (0..nv).all(|k| {
+            (k + 1..k + dof_subtree[k])
+                .all(|d| dof_chain[dof_chain_start[d]..dof_chain_start[d + 1]].contains(&k))
+        });
         Ok(Model {
             name: self.name,
             nq,
@@ -599,6 +631,12 @@ impl ModelBuilder {
             dof_joint,
             nv_subtree,
             supports,
+            placement_rotation_free,
+            frame_shape,
+            dof_chain,
+            dof_chain_start,
+            contiguous_subtrees,
+            dof_subtree,
             lower_position_limit: lower,
             upper_position_limit: upper,
             velocity_limit: velocity,

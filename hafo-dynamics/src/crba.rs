@@ -6,7 +6,6 @@ use crate::forward_kinematics::placement_step;
 use crate::joint_calc::{free_flyer_world_column, world_axis_motion};
 use crate::model::{JointType, Model};
 use crate::spatial::{Motion, OriginInertia};
-use nalgebra::Vector6;
 
 /// Placements, world inertias and world motion subspaces of every joint (shared with ABA).
 ///
@@ -77,30 +76,28 @@ pub fn crba(model: &Model, data: &mut Data, q: &[f64]) -> Result<(), InputError>
     world_positions_pass(model, data, q)?;
     let nv = model.nv;
     let m = data.mass_matrix.as_mut_slice();
-    let jac = &data.joint_jacobians;
+    let jac = data.joint_jacobians.as_slice();
     for i in (1..model.njoints()).rev() {
         let j = &model.joints[i];
         let yc = data.world_inertia[i];
-        // Column k of M: F = Ic S_k, then M[m, k] = S_mᵀ F for every dof m on the path to the root.
+        // Column k of M: F = Ic S_k, then M[r, k] = S_rᵀ F for every dof r on the path to the root.
         for k in j.idx_v..j.idx_v + j.nv {
-            let f = yc.mul_motion(&column(jac, k));
-            let fv = Vector6::new(
+            let f = yc.mul_motion(&column(&data.joint_jacobians, k));
+            let fv = [
                 f.linear.x,
                 f.linear.y,
                 f.linear.z,
                 f.angular.x,
                 f.angular.y,
                 f.angular.z,
-            );
-            let mut r = k;
-            loop {
-                let val = jac.fixed_view::<6, 1>(0, r).dot(&fv);
+            ];
+            let chain = &model.dof_chain[model.dof_chain_start[k]..model.dof_chain_start[k + 1]];
+            for &r in chain {
+                let s = &jac[6 * r..6 * r + 6];
+                let val = (s[0] * fv[0] + s[1] * fv[1] + s[2] * fv[2])
+                    + (s[3] * fv[3] + s[4] * fv[4] + s[5] * fv[5]);
                 m[r + k * nv] = val;
                 m[k + r * nv] = val;
-                r = model.dof_parent[r];
-                if r == usize::MAX {
-                    break;
-                }
             }
         }
         // Accumulate the composite inertia into the parent.

@@ -99,6 +99,8 @@ pub struct Data {
     pub(crate) aba_dinv: Vec<Matrix6<f64>>,
     /// `[nv]` `u = τ - Sᵀ pA` (aba).
     pub(crate) aba_uvec: DVector<f64>,
+    /// `[nv × nv]` columns of `L⁻¹` (mass_matrix_inverse).
+    pub(crate) inverse_scratch: DMatrix<f64>,
 }
 
 impl Data {
@@ -139,6 +141,7 @@ impl Data {
             aba_u: vec![Matrix6::zeros(); nj],
             aba_dinv: vec![Matrix6::zeros(); nj],
             aba_uvec: DVector::zeros(nv),
+            inverse_scratch: DMatrix::zeros(nv, nv),
         }
     }
 }

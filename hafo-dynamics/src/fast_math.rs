@@ -6,6 +6,7 @@
 #![allow(clippy::excessive_precision)]
 
 const INV_PIO2: f64 = std::f64::consts::FRAC_2_PI;
+const ROUND_SHIFT: f64 = 6_755_399_441_055_744.0;
 const PIO2_1: f64 = 1.570_796_326_734_125_614_17;
 const PIO2_1T: f64 = 6.077_100_506_506_192_249_32e-11;
 
@@ -30,7 +31,9 @@ pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
         return x.sin_cos();
     }
     // Reduce: x = k π/2 + r, |r| <= π/4 (k·PIO2_1 is exact for |k| < 2^20).
-    let k = (x * INV_PIO2).round();
+    // Rounding by adding and removing 1.5·2^52 (exact for |k| < 2^51; ties go to even, which keeps
+    // |r| <= π/4) avoids a libm `round` call on targets without SSE4.1.
+    let k = (x * INV_PIO2 + ROUND_SHIFT) - ROUND_SHIFT;
     let r = (x - k * PIO2_1) - k * PIO2_1T;
     let z = r * r;
     let s = r + r * z * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));

@@ -2,9 +2,13 @@
 
 use crate::data::Data;
 use crate::error::{check_vec, InputError};
-use crate::joint_calc::{add_joint_motion, joint_motion, joint_placement};
-use crate::model::Model;
-use crate::spatial::Motion;
+use crate::fast_math::sin_cos;
+use crate::joint_calc::{
+    add_joint_motion, joint_motion, joint_placement, quat_to_matrix, rotate_about,
+};
+use crate::model::{JointType, Model};
+use crate::spatial::{Motion, SE3};
+use nalgebra::{Matrix3, Vector3};
 
 /// Placement of joint `i` from q: writes `data.parent_from_body[i]` and `data.world_from_body[i]`
 /// (the parent's `world_from_body` must be up to date).
@@ -16,8 +20,53 @@ pub(crate) fn placement_step(
     q: &[f64],
 ) -> Result<(), InputError> {
     let j = &model.joints[i];
-    let li = joint_placement(j, &q[j.idx_q..j.idx_q + j.nq])?;
     let p = j.parent.0;
+    if let JointType::Revolute(axis) = &j.jtype {
+        // Revolute: rotate the columns of the placement (and of the parent) in the joint's plane.
+        let angle = q[j.idx_q];
+        let (s, c) = sin_cos(angle);
+        let t = j.placement.translation;
+        let (li, oi) = if model.placement_rotation_free[i] {
+            let li = SE3 {
+                rotation: rotate_about(&Matrix3::identity(), axis, c, s, angle),
+                translation: t,
+            };
+            let oi = if p == 0 {
+                li
+            } else {
+                let op = &data.world_from_body[p];
+                SE3 {
+                    rotation: rotate_about(&op.rotation, axis, c, s, angle),
+                    translation: op.rotation * t + op.translation,
+                }
+            };
+            (li, oi)
+        } else {
+            let li = SE3 {
+                rotation: rotate_about(&j.placement.rotation, axis, c, s, angle),
+                translation: t,
+            };
+            let oi = if p == 0 {
+                li
+            } else {
+                data.world_from_body[p].compose(&li)
+            };
+            (li, oi)
+        };
+        data.parent_from_body[i] = li;
+        data.world_from_body[i] = oi;
+        return Ok(());
+    }
+    let qj = &q[j.idx_q..j.idx_q + j.nq];
+    let li = if j.jtype == JointType::FreeFlyer && model.placement_rotation_free[i] {
+        // Free flyer under an unrotated placement: only the translations add.
+        SE3 {
+            rotation: quat_to_matrix(&qj[3..7], j)?,
+            translation: Vector3::new(qj[0], qj[1], qj[2]) + j.placement.translation,
+        }
+    } else {
+        joint_placement(j, qj)?
+    };
     data.world_from_body[i] = if p == 0 {
         li
     } else {

@@ -4,7 +4,7 @@ use crate::data::Data;
 use crate::error::InputError;
 use crate::forward_kinematics::forward_kinematics;
 use crate::ids::{BodyId, FrameId};
-use crate::model::Model;
+use crate::model::{Model, PlacementShape};
 use crate::spatial::{Motion, SE3};
 use nalgebra::Vector3;
 
@@ -22,8 +22,22 @@ pub enum ReferenceFrame {
 /// Recomputes `data.world_from_frame` (`[nframes]`) from `data.world_from_body` (run forward kinematics
 /// first).
 pub fn update_frame_placements(model: &Model, data: &mut Data) {
-    for (k, f) in model.frames.iter().enumerate() {
-        data.world_from_frame[k] = data.world_from_body[f.body.0].compose(&f.placement);
+    // Frames at their body origin copy it; translated frames skip the rotation product.
+    for ((f, shape), out) in model
+        .frames
+        .iter()
+        .zip(&model.frame_shape)
+        .zip(data.world_from_frame.iter_mut())
+    {
+        let ob = &data.world_from_body[f.body.0];
+        *out = match shape {
+            PlacementShape::Identity => *ob,
+            PlacementShape::Translation => SE3 {
+                rotation: ob.rotation,
+                translation: ob.rotation * f.placement.translation + ob.translation,
+            },
+            PlacementShape::General => ob.compose(&f.placement),
+        };
     }
 }
 

@@ -11,7 +11,13 @@ use nalgebra::{Matrix3, Vector3};
 
 /// `placement · R` where `R` rotates by angle (cos `c`, sin `s`) about `axis`.
 #[inline(always)]
-fn rotate_about(p: &Matrix3<f64>, axis: &Axis, c: f64, s: f64, angle: f64) -> Matrix3<f64> {
+pub(crate) fn rotate_about(
+    p: &Matrix3<f64>,
+    axis: &Axis,
+    c: f64,
+    s: f64,
+    angle: f64,
+) -> Matrix3<f64> {
     let (c0, c1, c2) = (
         p.column(0).into_owned(),
         p.column(1).into_owned(),

@@ -20,6 +20,30 @@ pub enum JointType {
     FreeFlyer,
 }
 
+/// The shape of a placement, so that composing with it skips the work an identity part needs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum PlacementShape {
+    /// The identity.
+    Identity,
+    /// A pure translation.
+    Translation,
+    /// A rotation and a translation.
+    General,
+}
+
+impl PlacementShape {
+    /// Classifies a placement (exact comparisons: only literal identities are special).
+    pub(crate) fn of(p: &SE3) -> Self {
+        if p.rotation != nalgebra::Matrix3::identity() {
+            PlacementShape::General
+        } else if p.translation != Vector3::zeros() {
+            PlacementShape::Translation
+        } else {
+            PlacementShape::Identity
+        }
+    }
+}
+
 /// One joint of a [`Model`] (index 0 is the world placeholder "universe").
 #[derive(Clone, Debug, PartialEq)]
 pub struct Joint {
@@ -134,6 +158,19 @@ pub struct Model {
     pub(crate) nv_subtree: Vec<usize>,
     /// Per joint: the moving joints from the root to it (itself included), root first.
     pub(crate) supports: Vec<Vec<usize>>,
+    /// Per joint: its placement rotation is exactly the identity (the joint rotation then acts alone).
+    pub(crate) placement_rotation_free: Vec<bool>,
+    /// Per frame: how its placement in its body is shaped (for cheap frame placements).
+    pub(crate) frame_shape: Vec<PlacementShape>,
+    /// Per dof `k`: the dofs of its support, `k` first then its ancestors up to the root
+    /// (`dof_chain[dof_chain_start[k]..dof_chain_start[k + 1]]`).
+    pub(crate) dof_chain: Vec<usize>,
+    /// Offsets into `dof_chain`, length nv + 1.
+    pub(crate) dof_chain_start: Vec<usize>,
+    /// Every subtree's dofs are contiguous (`k..k + subtree size`), as in a depth-first joint order.
+    pub(crate) contiguous_subtrees: bool,
+    /// Per dof `k`: the number of dofs in the subtree of `k` (itself included).
+    pub(crate) dof_subtree: Vec<usize>,
     pub(crate) lower_position_limit: DVector<f64>,
     pub(crate) upper_position_limit: DVector<f64>,
     pub(crate) velocity_limit: DVector<f64>,

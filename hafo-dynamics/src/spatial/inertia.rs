@@ -236,11 +236,26 @@ impl OriginInertia {
     pub fn from_inertia(i: &Inertia, a_from_b: &SE3) -> Self {
         let r = &a_from_b.rotation;
         let c = r * i.com + a_from_b.translation;
-        let s = skew(&c);
+        let m = i.mass;
+        // R I_c Rᵀ (symmetric: the lower triangle mirrors the upper), then the parallel-axis term
+        // -m [c]×² = m (|c|² 1 - c cᵀ).
+        let a = r * i.rotational_inertia_at_com;
+        let row = |k: usize, l: usize| a.row(k).transpose().dot(&r.row(l).transpose());
+        let cc = c.norm_squared();
+        let (xx, yy, zz) = (
+            row(0, 0) + m * (cc - c.x * c.x),
+            row(1, 1) + m * (cc - c.y * c.y),
+            row(2, 2) + m * (cc - c.z * c.z),
+        );
+        let (xy, xz, yz) = (
+            row(0, 1) - m * c.x * c.y,
+            row(0, 2) - m * c.x * c.z,
+            row(1, 2) - m * c.y * c.z,
+        );
         Self {
-            mass: i.mass,
-            first_moment: c * i.mass,
-            rotational: r * i.rotational_inertia_at_com * r.transpose() - s * s * i.mass,
+            mass: m,
+            first_moment: c * m,
+            rotational: Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz),
         }
     }
 
