@@ -17,31 +17,51 @@ const NONE: usize = usize::MAX;
 /// `data.mass_matrix_factor_dinv` (`[nv]`, 1 / D). Fails if a pivot is not > 0.
 pub fn ltdl_factor(model: &Model, data: &mut Data) -> Result<(), InputError> {
     let nv = model.nv;
-    let h = data.mass_matrix_factor.as_mut_slice();
+    let start = &model.dof_chain_start;
+    let chains = &model.dof_chain;
+    // Packed rows: row k holds H[k][c] for c along the chain of k (k first, then up to the root), so
+    // the chain of an ancestor i = chain_k[t] is chain_k[t..] and its row lines up with row k's tail.
+    let packed = data.factor_packed.as_mut_slice();
     let m = data.mass_matrix.as_slice();
-    // Copy M on each branch (row k: the entries of k's ancestors and the diagonal).
     for k in 0..nv {
-        for &i in chain(model, k) {
-            h[k + i * nv] = m[k + i * nv];
+        for (p, &c) in packed[start[k]..start[k + 1]]
+            .iter_mut()
+            .zip(&chains[start[k]..start[k + 1]])
+        {
+            *p = m[k + c * nv];
         }
     }
-    // Eliminate from the leaves: for each ancestor i of k, H[i][j] -= H[k][i] H[k][j] / H[k][k] over
-    // the chain of i (which is the rest of the chain of k).
+    // Eliminate from the leaves: row_i -= (H[k][i] / H[k][k]) row_k[t..] for each ancestor i = chain_k[t].
     for k in (0..nv).rev() {
-        let d = h[k + k * nv];
+        let (sk, ek) = (start[k], start[k + 1]);
+        let (head, row_k) = packed.split_at_mut(sk);
+        let row_k = &mut row_k[..ek - sk];
+        let d = row_k[0];
         if d.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             return Err(InputError::NotPositiveDefinite { dof: k, value: d });
         }
-        let ancestors = &chain(model, k)[1..];
-        for (t, &i) in ancestors.iter().enumerate() {
-            let a = h[k + i * nv] / d;
-            for &j in &ancestors[t..] {
-                let hkj = h[k + j * nv];
-                h[i + j * nv] -= a * hkj;
+        let dinv = 1.0 / d;
+        for t in 1..row_k.len() {
+            let i = chains[sk + t];
+            let a = row_k[t] * dinv;
+            // Row i (i < k, so it lies before row k in the packed buffer).
+            let row_i = &mut head[start[i]..start[i + 1]];
+            for (x, y) in row_i.iter_mut().zip(&row_k[t..]) {
+                *x -= a * y;
             }
-            h[k + i * nv] = a;
+            row_k[t] = a;
         }
-        data.mass_matrix_factor_dinv[k] = 1.0 / d;
+        data.mass_matrix_factor_dinv[k] = dinv;
+    }
+    // Unpack into the dense factor.
+    let h = data.mass_matrix_factor.as_mut_slice();
+    for k in 0..nv {
+        for (p, &c) in packed[start[k]..start[k + 1]]
+            .iter()
+            .zip(&chains[start[k]..start[k + 1]])
+        {
+            h[k + c * nv] = *p;
+        }
     }
     Ok(())
 }
@@ -129,23 +149,42 @@ fn inverse_by_subtrees(model: &Model, data: &mut Data) {
         col[j] = 1.0;
         for a in j..end {
             let xa = col[a];
-            let lo = a + 1;
-            let hi = a + ns[a];
-            if xa != 0.0 && hi > lo {
-                for (x, l) in col[lo..hi].iter_mut().zip(&h[a * nv + lo..a * nv + hi]) {
-                    *x -= xa * l;
-                }
+            let (lo, hi) = (a + 1, a + ns[a]);
+            for (x, l) in col[lo..hi].iter_mut().zip(&h[a * nv + lo..a * nv + hi]) {
+                *x -= xa * l;
             }
         }
-        // Lower triangle of the subtree block += D⁻¹_j u_j u_jᵀ, column by column.
-        let col = &u[j * nv..(j + 1) * nv];
-        for b in j..end {
-            let c = dinv[j] * col[b];
-            if c != 0.0 {
-                for (y, x) in inv[b * nv + b..b * nv + end].iter_mut().zip(&col[b..end]) {
-                    *y += c * x;
-                }
+    }
+    // Column b of the lower triangle: Σ over the ancestors j of b of D⁻¹_j U[b][j] U[b..end_j, j];
+    // ancestors on one unbranched run share end_j, so their updates are fused up to four at a time.
+    for b in 0..nv {
+        let chain = chain(model, b);
+        let out = &mut inv[b * nv..(b + 1) * nv];
+        let mut t = 0;
+        while t < chain.len() {
+            let end = chain[t] + ns[chain[t]];
+            let mut g = t + 1;
+            while g < chain.len() && g - t < 4 && chain[g] + ns[chain[g]] == end {
+                g += 1;
             }
+            let col = |k: usize| &u[chain[k] * nv + b..chain[k] * nv + end];
+            let coef = |k: usize| dinv[chain[k]] * u[chain[k] * nv + b];
+            let out = &mut out[b..end];
+            match g - t {
+                4 => fused_axpy(
+                    out,
+                    [col(t), col(t + 1), col(t + 2), col(t + 3)],
+                    [coef(t), coef(t + 1), coef(t + 2), coef(t + 3)],
+                ),
+                3 => fused_axpy(
+                    out,
+                    [col(t), col(t + 1), col(t + 2)],
+                    [coef(t), coef(t + 1), coef(t + 2)],
+                ),
+                2 => fused_axpy(out, [col(t), col(t + 1)], [coef(t), coef(t + 1)]),
+                _ => fused_axpy(out, [col(t)], [coef(t)]),
+            }
+            t = g;
         }
     }
     // Mirror the lower triangle into the upper one.
@@ -153,6 +192,20 @@ fn inverse_by_subtrees(model: &Model, data: &mut Data) {
         for a in b + 1..nv {
             inv[b + a * nv] = inv[a + b * nv];
         }
+    }
+}
+
+/// `out += Σ c[k] cols[k]` (all of `out`'s length).
+#[inline(always)]
+fn fused_axpy<const N: usize>(out: &mut [f64], cols: [&[f64]; N], c: [f64; N]) {
+    let n = out.len();
+    let cols = cols.map(|x| &x[..n]);
+    for i in 0..n {
+        let mut s = 0.0;
+        for k in 0..N {
+            s += c[k] * cols[k][i];
+        }
+        out[i] += s;
     }
 }
 
@@ -181,5 +234,89 @@ fn inverse_by_columns(model: &Model, data: &mut Data) {
         }
         // x = L⁻¹ D⁻¹ y.
         solve_l(model, h, x);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{BodyId, Inertia, JointDynamics, JointKind, JointLimits, ModelBuilder, SE3};
+    use nalgebra::{DMatrix, Vector3};
+
+    /// A free-flyer tree with two branches; `depth_first` adds each branch whole, otherwise the two
+    /// branches are interleaved (subtrees not contiguous).
+    fn tree(depth_first: bool) -> Model {
+        let mut b = ModelBuilder::new("tree");
+        let body = |m: f64| Inertia::solid_box(m, Vector3::new(0.1, 0.2, 0.15));
+        let add = |b: &mut ModelBuilder, parent: BodyId, k: usize, axis: Vector3<f64>| {
+            b.add_joint(
+                parent,
+                &format!("j{k}"),
+                JointKind::Revolute { axis },
+                SE3::from_rpy_xyz([0.1 * k as f64, -0.2, 0.3], [0.05, 0.1 * k as f64, -0.2]),
+                JointLimits::unlimited(),
+                JointDynamics::new(0.0, 0.0, 0.01),
+                &format!("b{k}"),
+                body(1.0 + 0.1 * k as f64),
+            )
+            .unwrap()
+        };
+        let base = b
+            .add_joint(
+                BodyId(0),
+                "root",
+                JointKind::FreeFlyer,
+                SE3::identity(),
+                JointLimits::unlimited(),
+                JointDynamics::default(),
+                "base",
+                body(5.0),
+            )
+            .unwrap();
+        if depth_first {
+            let a1 = add(&mut b, base, 1, Vector3::x());
+            add(&mut b, a1, 2, Vector3::y());
+            let c1 = add(&mut b, base, 3, Vector3::z());
+            add(&mut b, c1, 4, Vector3::new(0.6, 0.0, 0.8));
+        } else {
+            let a1 = add(&mut b, base, 1, Vector3::x());
+            let c1 = add(&mut b, base, 3, Vector3::z());
+            add(&mut b, a1, 2, Vector3::y());
+            add(&mut b, c1, 4, Vector3::new(0.6, 0.0, 0.8));
+        }
+        b.build().unwrap()
+    }
+
+    #[test]
+    fn both_inverse_paths_invert_the_mass_matrix() {
+        for depth_first in [true, false] {
+            let model = tree(depth_first);
+            assert_eq!(model.contiguous_subtrees, depth_first);
+            let mut data = Data::new(&model);
+            let mut q = crate::configuration::neutral(&model);
+            for (k, x) in q.iter_mut().enumerate().skip(7) {
+                *x = 0.3 * k as f64 - 1.0;
+            }
+            crate::crba(&model, &mut data, q.as_slice()).unwrap();
+            ltdl_factor(&model, &mut data).unwrap();
+            let nv = model.nv;
+            let id = DMatrix::identity(nv, nv);
+            for by_subtrees in [true, false] {
+                if by_subtrees && !depth_first {
+                    continue;
+                }
+                data.mass_matrix_inverse.fill(f64::NAN);
+                if by_subtrees {
+                    inverse_by_subtrees(&model, &mut data);
+                } else {
+                    inverse_by_columns(&model, &mut data);
+                }
+                let err = (&data.mass_matrix * &data.mass_matrix_inverse - &id).amax();
+                assert!(
+                    err < 1e-10,
+                    "depth first {depth_first}, by subtrees {by_subtrees}: {err:e}"
+                );
+            }
+        }
     }
 }

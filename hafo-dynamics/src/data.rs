@@ -101,6 +101,8 @@ pub struct Data {
     pub(crate) aba_uvec: DVector<f64>,
     /// `[nv × nv]` columns of `L⁻¹` (mass_matrix_inverse).
     pub(crate) inverse_scratch: DMatrix<f64>,
+    /// Packed rows of the factor along each dof's chain to the root (ltdl_factor).
+    pub(crate) factor_packed: Vec<f64>,
 }
 
 impl Data {
@@ -142,6 +144,7 @@ impl Data {
             aba_dinv: vec![Matrix6::zeros(); nj],
             aba_uvec: DVector::zeros(nv),
             inverse_scratch: DMatrix::zeros(nv, nv),
+            factor_packed: vec![0.0; model.dof_chain.len()],
         }
     }
 }

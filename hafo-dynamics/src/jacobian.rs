@@ -45,7 +45,7 @@ fn express(
     world_from_frame: &SE3,
     rf: ReferenceFrame,
 ) {
-    data.frame_jacobian.fill(0.0);
+    data.frame_jacobian.as_mut_slice().fill(0.0);
     let p = world_from_frame.translation;
     for &i in &model.supports[body] {
         let j = &model.joints[i];
