@@ -41,13 +41,17 @@ pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     let w = 1.0 - hz;
     let c =
         w + (((1.0 - w) - hz) + z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6))))));
-    // Rotate by the quadrant.
-    match (k as i64) & 3 {
-        0 => (s, c),
-        1 => (c, -s),
-        2 => (-s, -c),
-        _ => (-c, s),
-    }
+    // Rotate by the quadrant without branches (random angles make a `match` mispredict): odd
+    // quadrants swap sin and cos, then bit 1 of k flips the sine's sign and bit 1 of k + 1 the cosine's.
+    let k = k as i64 as u64;
+    let swap = (k & 1).wrapping_neg();
+    let (sb, cb) = (s.to_bits(), c.to_bits());
+    let sin = (sb & !swap) | (cb & swap);
+    let cos = (cb & !swap) | (sb & swap);
+    (
+        f64::from_bits(sin ^ ((k & 2) << 62)),
+        f64::from_bits(cos ^ ((k.wrapping_add(1) & 2) << 62)),
+    )
 }
 
 #[cfg(test)]
