@@ -8,7 +8,7 @@ use std::sync::Arc;
 
 use criterion::{black_box, criterion_group, criterion_main, BatchSize, Criterion, Throughput};
 use hafo_dynamics::sim::clarabel_solver::ClarabelContactSolver;
-use hafo_dynamics::sim::contact::solve_pgs;
+use hafo_dynamics::sim::contact::{solve_fast, solve_pgs, ActiveSetWork};
 use hafo_dynamics::sim::shapes::g1_extra_shapes;
 use hafo_dynamics::sim::{
     step, Batch, ConeKind, ContactParams, Environment, SimConfig, SimData, SimModel,
@@ -100,6 +100,14 @@ fn bench_solvers(c: &mut Criterion) {
             b.iter_batched_ref(
                 || warm.clone(),
                 |f| solve_pgs(&prog, f, &settings),
+                BatchSize::SmallInput,
+            )
+        });
+        let mut work = ActiveSetWork::with_capacity(prog.n);
+        g.bench_function(format!("fast_warm_{label}_{}rows", prog.n), |b| {
+            b.iter_batched_ref(
+                || warm.clone(),
+                |f| solve_fast(&prog, f, &settings, &mut work),
                 BatchSize::SmallInput,
             )
         });

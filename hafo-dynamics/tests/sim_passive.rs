@@ -48,11 +48,13 @@ fn passive_g1_matches_mujoco_rk4() {
         .map(|t| t.as_f64().unwrap())
         .collect();
     let q_ref = r["q"].as_array().unwrap();
-    let e0 = readout::kinetic_energy(&sm, &mut sd) + readout::potential_energy(&sm, &mut sd);
+    let e0 = readout::kinetic_energy(&sm, &mut sd).unwrap()
+        + readout::potential_energy(&sm, &mut sd).unwrap();
     let (mut max_q_err, mut max_drift) = (0.0f64, 0.0f64);
     for i in 1..=2000 {
         step(&sm, &mut sd).unwrap();
-        let e = readout::kinetic_energy(&sm, &mut sd) + readout::potential_energy(&sm, &mut sd);
+        let e = readout::kinetic_energy(&sm, &mut sd).unwrap()
+            + readout::potential_energy(&sm, &mut sd).unwrap();
         max_drift = max_drift.max((e - e0).abs());
         if i % 10 == 0 {
             let s = i / 10;
@@ -90,11 +92,11 @@ fn free_floating_momentum_is_conserved() {
     for k in 0..sm.model.nv {
         sd.v[k] = 0.5 * (1.3 * k as f64 + 0.4).sin();
     }
-    let (p0, l0) = readout::momentum(&sm, &mut sd);
+    let (p0, l0) = readout::momentum(&sm, &mut sd).unwrap();
     for _ in 0..10_000 {
         step(&sm, &mut sd).unwrap();
     }
-    let (p1, l1) = readout::momentum(&sm, &mut sd);
+    let (p1, l1) = readout::momentum(&sm, &mut sd).unwrap();
     let (dp, dl) = ((p1 - p0).norm() / p0.norm(), (l1 - l0).norm() / l0.norm());
     eprintln!("momentum drift over 10 000 RK4 steps: linear {dp:.2e}, angular {dl:.2e} (relative)");
     assert!(dp < 1e-9 && dl < 1e-9, "linear {dp}, angular {dl}");

@@ -241,6 +241,8 @@ mod tests {
             max_sweeps: 5000,
             tol: 1e-12,
             max_inner: 200,
+            active_set: false,
+            sweeps_before_active_set: 0,
         };
         for seed in 0..10 {
             let prog = program(seed);
@@ -262,5 +264,68 @@ mod tests {
                 .fold(0.0, f64::max);
             assert!(diff < 1e-4, "seed {seed}: force difference {diff}");
         }
+    }
+
+    #[test]
+    fn active_set_step_finds_sticking_solutions_and_fast_solver_matches_clarabel() {
+        use crate::sim::contact::{solve_active_set, solve_fast, ActiveSetWork};
+        let mut cl = ClarabelContactSolver::new(1e-10);
+        let mut work = ActiveSetWork::with_capacity(10);
+        let settings = PgsSettings {
+            max_sweeps: 5000,
+            tol: 1e-12,
+            max_inner: 200,
+            active_set: true,
+            sweeps_before_active_set: 0,
+        };
+        let (mut fallback, mut cold_exact) = (0, 0);
+        for seed in 0..20 {
+            // A program whose minimiser is known: blocks 0 and 2 stick strictly inside their cones,
+            // block 1 and the last row are at zero with their gradients strictly in the dual cones.
+            let mut prog = program(seed);
+            let n = prog.n;
+            let target = [2.0, 0.3, -0.4, 0.0, 0.0, 0.0, 1.5, -0.5, 0.6, 0.0];
+            let dual = [0.0, 0.0, 0.0, 1.0, 0.1, -0.05, 0.0, 0.0, 0.0, 0.5];
+            for (i, d) in dual.iter().enumerate() {
+                let hf: f64 = (0..n).map(|j| prog.h[i * n + j] * target[j]).sum();
+                prog.g[i] = d - hf;
+            }
+            // Warm (the solver's use: last step's forces) it must find the minimiser; cold (every
+            // block starts at zero) it may give up when a wrongly freed block slides.
+            for warm in [true, false] {
+                let mut fa = if warm { target.to_vec() } else { vec![0.0; n] };
+                if !solve_active_set(&prog, &mut fa, &mut work) {
+                    assert!(!warm, "seed {seed}: warm active set failed");
+                    continue;
+                }
+                cold_exact += usize::from(!warm);
+                let diff = fa
+                    .iter()
+                    .zip(&target)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max);
+                assert!(diff < 1e-10, "seed {seed}: {fa:?}");
+            }
+            // The random programs of `program` mostly have sliding blocks: the fast solver falls back
+            // to PGS there, and agrees with Clarabel either way.
+            for p in [prog, program(seed)] {
+                let mut fc = vec![0.0; n];
+                cl.solve(&p, &mut fc).unwrap();
+                let mut ff = vec![0.0; n];
+                let info = solve_fast(&p, &mut ff, &settings, &mut work);
+                fallback += usize::from(!info.active_set);
+                assert!(info.converged && p.is_feasible(&ff, 1e-12));
+                let (of, oc) = (p.objective(&ff), p.objective(&fc));
+                assert!(
+                    (of - oc).abs() <= 1e-8 * (1.0 + oc.abs()),
+                    "seed {seed}: {of} vs {oc}"
+                );
+            }
+        }
+        eprintln!("cold active-set successes {cold_exact} of 20, PGS fallbacks {fallback} of 40");
+        assert!(
+            fallback >= 10 && cold_exact >= 5,
+            "fallback {fallback}, cold {cold_exact}"
+        );
     }
 }

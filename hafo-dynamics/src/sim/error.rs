@@ -2,6 +2,8 @@
 
 use thiserror::Error;
 
+use crate::error::InputError;
+
 /// Bad input when building a simulation (shapes, environment, gains, settings).
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum SimBuildError {
@@ -81,6 +83,28 @@ pub enum StepError {
         /// The offending value.
         value: f64,
     },
+    /// A degenerate state: a free-flyer quaternion of (near) zero norm, or a mass matrix that is not
+    /// positive definite.
+    #[error("env {env}: degenerate {quantity} at body `{body}` (value {value})")]
+    Degenerate {
+        /// Environment index.
+        env: usize,
+        /// Name of the body (the body carrying the joint or dof).
+        body: String,
+        /// Which quantity.
+        quantity: &'static str,
+        /// The offending value.
+        value: f64,
+    },
+    /// Any other input a rigid-body algorithm rejected (e.g. a state vector of the wrong length).
+    #[error("env {env}: {error}")]
+    Input {
+        /// Environment index.
+        env: usize,
+        /// The algorithm's error.
+        #[source]
+        error: InputError,
+    },
     /// The constraint solver failed.
     #[error("env {env}: {solver} solver failed ({reason}) with {contacts} contacts")]
     Solver {
@@ -111,6 +135,8 @@ impl StepError {
     pub fn with_env(mut self, env_index: usize) -> Self {
         match &mut self {
             StepError::NonFinite { env, .. }
+            | StepError::Degenerate { env, .. }
+            | StepError::Input { env, .. }
             | StepError::Solver { env, .. }
             | StepError::TooManyContacts { env, .. } => {
                 *env = env_index;

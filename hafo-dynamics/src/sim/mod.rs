@@ -12,6 +12,7 @@ pub mod contact;
 pub(crate) mod core;
 pub mod error;
 pub mod readout;
+mod rows;
 pub mod shapes;
 pub mod step;
 

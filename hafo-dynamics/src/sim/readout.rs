@@ -10,7 +10,8 @@ use crate::ids::BodyId;
 use crate::spatial::{Motion, SE3};
 
 use super::core;
-use super::step::{SimData, SimModel};
+use super::error::StepError;
+use super::step::{input_error, SimData, SimModel};
 
 /// IMU-like readouts of the floating base, in the base frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -25,23 +26,33 @@ pub struct Imu {
     pub orientation: UnitQuaternion<f64>,
 }
 
-/// Kinematics and body twists at the current (q, v).
-pub fn refresh(sm: &SimModel, sd: &mut SimData) {
+/// Kinematics (the crate's [`compute_joint_jacobians`](crate::compute_joint_jacobians): placements and
+/// world motion subspaces) and body world twists at the current (q, v).
+///
+/// # Errors
+/// A degenerate free-flyer quaternion or a non-finite q ([`StepError`] naming the body).
+pub fn try_refresh(sm: &SimModel, sd: &mut SimData) -> Result<(), StepError> {
     let m = &sm.model;
-    core::kinematics(m, &mut sd.data, &sd.q);
-    sd.data.world_velocity[0] = Motion::zero();
-    for b in 1..m.njoints() {
-        let j = &m.joints()[b];
-        let mut vel = sd.data.world_velocity[j.parent.0];
-        for a in 0..j.nv {
-            let k = j.idx_v + a;
-            let col = sd.data.joint_jacobians.column(k);
-            vel += Motion::new(
-                Vector3::new(col[0], col[1], col[2]),
-                Vector3::new(col[3], col[4], col[5]),
-            ) * sd.v[k];
-        }
-        sd.data.world_velocity[b] = vel;
+    crate::compute_joint_jacobians(m, &mut sd.data, sd.q.as_slice())
+        .map_err(|e| input_error(sm, sd.env_index, e))?;
+    core::world_twists(
+        m,
+        &sd.data.joint_jacobians,
+        sd.v.as_slice(),
+        &mut sd.world_velocity,
+    );
+    Ok(())
+}
+
+/// [`try_refresh`] for readouts that cannot fail: on a state it rejects (which [`step`](super::step)
+/// rejects too) every placement and twist is set to NaN, so that no stale value is read as valid.
+pub fn refresh(sm: &SimModel, sd: &mut SimData) {
+    if try_refresh(sm, sd).is_err() {
+        let nan = f64::NAN;
+        let bad = SE3::new(nalgebra::Matrix3::repeat(nan), Vector3::repeat(nan));
+        sd.data.world_from_body.fill(bad);
+        sd.world_velocity
+            .fill(Motion::new(Vector3::repeat(nan), Vector3::repeat(nan)));
     }
 }
 
@@ -56,17 +67,17 @@ pub fn body_pose(sd: &SimData, b: BodyId) -> SE3 {
 pub fn body_twist(sd: &SimData, b: BodyId) -> (Vector3<f64>, Vector3<f64>) {
     let p = sd.data.world_from_body[b.0].translation;
     point_velocity(sd, b, &p)
-        .map(|v| (v, sd.data.world_velocity[b.0].angular))
+        .map(|v| (v, sd.world_velocity[b.0].angular))
         .unwrap_or((Vector3::zeros(), Vector3::zeros()))
 }
 
 /// World velocity of the world point `p` moving with body `b` (after [`refresh`]); None for the world.
 #[must_use]
 pub fn point_velocity(sd: &SimData, b: BodyId, p: &Vector3<f64>) -> Option<Vector3<f64>> {
-    if b.0 == 0 || b.0 >= sd.data.world_velocity.len() {
+    if b.0 == 0 || b.0 >= sd.world_velocity.len() {
         return None;
     }
-    let v = &sd.data.world_velocity[b.0];
+    let v = &sd.world_velocity[b.0];
     Some(v.linear + v.angular.cross(p))
 }
 
@@ -97,32 +108,36 @@ pub fn contact_force(sd: &SimData, bodies: &[BodyId]) -> Vector3<f64> {
     sd.contact_force_on(bodies)
 }
 
-/// Kinetic energy ½ vᵀ M v at the current state (recomputes the mass matrix; for validation).
-pub fn kinetic_energy(sm: &SimModel, sd: &mut SimData) -> f64 {
-    let m = &sm.model;
-    core::kinematics(m, &mut sd.data, &sd.q);
-    let mut composite = Vec::with_capacity(m.njoints());
-    core::mass_matrix(m, &mut sd.data, &mut composite);
-    0.5 * sd.v.dot(&(&sd.data.mass_matrix * &sd.v))
+/// Kinetic energy ½ vᵀ M v at the current state, armature included (recomputes the mass matrix with
+/// the crate's CRBA; for validation).
+///
+/// # Errors
+/// A state the CRBA rejects.
+pub fn kinetic_energy(sm: &SimModel, sd: &mut SimData) -> Result<f64, StepError> {
+    crate::crba(&sm.model, &mut sd.data, sd.q.as_slice())
+        .map_err(|e| input_error(sm, sd.env_index, e))?;
+    Ok(0.5 * sd.v.dot(&(&sd.data.mass_matrix * &sd.v)))
 }
 
-/// Potential energy −Σ mᵢ g·cᵢ of the moving bodies at the current q (for validation).
-pub fn potential_energy(sm: &SimModel, sd: &mut SimData) -> f64 {
-    let m = &sm.model;
-    core::kinematics(m, &mut sd.data, &sd.q);
-    let mut e = 0.0;
-    for b in 1..m.njoints() {
-        let inr = &m.bodies()[b].inertia;
-        let x = &sd.data.world_from_body[b];
-        let c = x.rotation * inr.com + x.translation;
-        e -= inr.mass * m.gravity.dot(&c);
-    }
-    e
+/// Potential energy −Σ mᵢ g·cᵢ of the moving bodies at the current q (the crate's
+/// [`potential_energy`](crate::potential_energy); for validation).
+///
+/// # Errors
+/// A state the kinematics reject.
+pub fn potential_energy(sm: &SimModel, sd: &mut SimData) -> Result<f64, StepError> {
+    crate::potential_energy(&sm.model, &mut sd.data, sd.q.as_slice())
+        .map_err(|e| input_error(sm, sd.env_index, e))
 }
 
 /// Linear and angular momentum about the world origin, world frame (for validation).
-pub fn momentum(sm: &SimModel, sd: &mut SimData) -> (Vector3<f64>, Vector3<f64>) {
-    refresh(sm, sd);
+///
+/// # Errors
+/// A state the kinematics reject.
+pub fn momentum(
+    sm: &SimModel,
+    sd: &mut SimData,
+) -> Result<(Vector3<f64>, Vector3<f64>), StepError> {
+    try_refresh(sm, sd)?;
     let m = &sm.model;
     let (mut p, mut l) = (Vector3::zeros(), Vector3::zeros());
     for b in 1..m.njoints() {
@@ -130,10 +145,10 @@ pub fn momentum(sm: &SimModel, sd: &mut SimData) -> (Vector3<f64>, Vector3<f64>)
         let x = &sd.data.world_from_body[b];
         let c = x.rotation * inr.com + x.translation;
         let ic = x.rotation * inr.rotational_inertia_at_com * x.rotation.transpose();
-        let v = &sd.data.world_velocity[b];
+        let v = &sd.world_velocity[b];
         let vc = v.linear + v.angular.cross(&c);
         p += vc * inr.mass;
         l += c.cross(&vc) * inr.mass + ic * v.angular;
     }
-    (p, l)
+    Ok((p, l))
 }

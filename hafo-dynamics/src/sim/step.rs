@@ -7,19 +7,21 @@ use std::sync::Arc;
 
 use nalgebra::{DVector, Matrix3, Vector3};
 
+use crate::error::InputError;
 use crate::ids::{BodyId, JointId};
 use crate::model::{JointType, Model};
-use crate::spatial::SE3;
+use crate::spatial::{Motion, SE3};
 use crate::Data;
 
 use super::actuator::{pd_torque, PdControl};
 use super::clarabel_solver::ClarabelContactSolver;
 use super::collision::{collide, max_contacts, BodyShape, Contact, Environment, Shape};
 use super::contact::{
-    solve_pgs, Block, ConeKind, ConicProgram, ContactParams, PgsInfo, PgsSettings,
+    solve_fast, ActiveSetWork, Block, ConeKind, ConicProgram, ContactParams, PgsInfo, PgsSettings,
 };
 use super::core;
 use super::error::{SimBuildError, StepError};
+use super::rows::RowSources;
 
 /// Time integrator.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -135,6 +137,10 @@ pub struct SimModel {
     pub max_contacts: usize,
     /// Most constraint rows (contacts and joint limits).
     pub max_rows: usize,
+    /// Most row sources (bodies with shapes, plus one per actuator for its limit).
+    pub(crate) max_sources: usize,
+    /// Most chain dofs summed over the sources.
+    pub(crate) max_source_dofs: usize,
 }
 
 impl SimModel {
@@ -224,6 +230,8 @@ impl SimModel {
             floating,
             max_contacts: 0,
             max_rows: 0,
+            max_sources: 0,
+            max_source_dofs: 0,
         };
         sm.shapes = shapes;
         sm.resize_capacity();
@@ -237,6 +245,17 @@ impl SimModel {
             ConeKind::Pyramidal => 4,
         };
         self.max_rows = self.max_contacts * per_contact + self.actuators.len();
+        // Row sources: each body with a shape, and each actuator's limit.
+        let mut bodies: Vec<usize> = self.shapes.iter().map(|s| s.body.0).collect();
+        bodies.sort_unstable();
+        bodies.dedup();
+        self.max_sources = bodies.len() + self.actuators.len();
+        self.max_source_dofs = bodies.iter().map(|&b| self.chains[b].len()).sum::<usize>()
+            + self
+                .actuators
+                .iter()
+                .map(|a| self.chains[a.joint.0].len())
+                .sum::<usize>();
     }
 
     /// Adds a collision shape on a body.
@@ -412,9 +431,13 @@ pub struct SimData {
     pub lambda: Vec<f64>,
     /// PGS report of the last solve.
     pub pgs_info: PgsInfo,
+    /// `[njoints]` world twist of each body (world origin, world axes) at the step's starting state
+    /// (velocities stage), or at the current state after [`readout::refresh`](super::readout::refresh).
+    pub world_velocity: Vec<Motion>,
     // ---- scratch ----
-    rows_jac: Vec<f64>,
-    rows_y: Vec<f64>,
+    rows: RowSources,
+    bias: core::BiasScratch,
+    active_set: ActiveSetWork,
     rows_body: Vec<usize>,
     rows_pos: Vec<f64>,
     rows_kind: Vec<RowKind>,
@@ -422,12 +445,10 @@ pub struct SimData {
     warm_vals: Vec<[f64; 4]>,
     new_keys: Vec<u64>,
     new_vals: Vec<[f64; 4]>,
-    point_jac: Vec<f64>,
     clipped: Vec<bool>,
     tmp_nv: DVector<f64>,
     rk: RkScratch,
     clarabel: Option<Box<ClarabelContactSolver>>,
-    composite: Vec<core::WorldInertia>,
 }
 
 /// What a constraint row stands for.
@@ -444,6 +465,8 @@ struct RkScratch {
     q0: DVector<f64>,
     v0: DVector<f64>,
     qs: DVector<f64>,
+    /// A scaled velocity `h·v` handed to the crate's `integrate`.
+    dq: DVector<f64>,
     kv: [DVector<f64>; 4],
     ka: [DVector<f64>; 4],
 }
@@ -481,8 +504,10 @@ impl SimData {
             program: ConicProgram::with_capacity(rows),
             lambda: Vec::with_capacity(rows),
             pgs_info: PgsInfo::default(),
-            rows_jac: Vec::with_capacity(rows * nv),
-            rows_y: Vec::with_capacity(rows * nv),
+            world_velocity: vec![Motion::zero(); nj],
+            rows: RowSources::with_capacity(nj, rows, sm.max_sources, sm.max_source_dofs),
+            bias: core::BiasScratch::new(nj),
+            active_set: ActiveSetWork::with_capacity(rows),
             rows_body: Vec::with_capacity(rows),
             rows_pos: Vec::with_capacity(rows),
             rows_kind: Vec::with_capacity(rows),
@@ -490,18 +515,17 @@ impl SimData {
             warm_vals: Vec::with_capacity(sm.max_contacts),
             new_keys: Vec::with_capacity(sm.max_contacts),
             new_vals: Vec::with_capacity(sm.max_contacts),
-            point_jac: vec![0.0; 3 * nv],
             clipped: vec![false; sm.actuators.len()],
             tmp_nv: DVector::zeros(nv),
             rk: RkScratch {
                 q0: DVector::zeros(m.nq),
                 v0: DVector::zeros(nv),
                 qs: DVector::zeros(m.nq),
+                dq: DVector::zeros(nv),
                 kv: std::array::from_fn(|_| DVector::zeros(nv)),
                 ka: std::array::from_fn(|_| DVector::zeros(nv)),
             },
             clarabel: None,
-            composite: Vec::with_capacity(nj),
         }
     }
 
@@ -532,6 +556,37 @@ impl SimData {
         self.external.fill(ExternalWrench::default());
     }
 
+    /// Row `i` of the last step's constraint Jacobian (contact rows in contact order, then joint
+    /// limits; `program` row i), written densely into `out` (`[nv]`). Valid until the next step or
+    /// [`readout::refresh`](super::readout::refresh) (it reads the step's motion subspaces).
+    ///
+    /// # Errors
+    /// [`SimBuildError::BadLength`] when `i` is not a row or `out` is not `[nv]` long.
+    pub fn constraint_row(
+        &self,
+        sm: &SimModel,
+        i: usize,
+        out: &mut [f64],
+    ) -> Result<(), SimBuildError> {
+        if i >= self.rows.len() {
+            return Err(SimBuildError::BadLength {
+                what: "constraint row index",
+                got: i,
+                expected: self.rows.len(),
+            });
+        }
+        if out.len() != sm.model.nv {
+            return Err(SimBuildError::BadLength {
+                what: "constraint row buffer",
+                got: out.len(),
+                expected: sm.model.nv,
+            });
+        }
+        self.rows
+            .dense_row(&sm.chains, &self.data.joint_jacobians, i, out);
+        Ok(())
+    }
+
     /// Total contact force on a set of bodies (e.g. a foot), world frame, from the last step.
     #[must_use]
     pub fn contact_force_on(&self, bodies: &[BodyId]) -> Vector3<f64> {
@@ -554,34 +609,11 @@ fn contact_frame(n: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::from_rows(&[n.transpose(), t1.transpose(), t2.transpose()])
 }
 
-/// Writes the 3 × nv Jacobian (row-major in `out`) of the world velocity of world point `p` on body `b`.
-/// Only the columns on the body's chain are written; the others must already be zero.
-fn point_jacobian(chain: &[usize], data: &Data, p: &Vector3<f64>, nv: usize, out: &mut [f64]) {
-    for &k in chain {
-        let col = data.joint_jacobians.column(k);
-        let lin = Vector3::new(col[0], col[1], col[2]);
-        let ang = Vector3::new(col[3], col[4], col[5]);
-        let vp = lin + ang.cross(p);
-        out[k] = vp.x;
-        out[nv + k] = vp.y;
-        out[2 * nv + k] = vp.z;
-    }
-}
-
-/// Clears the columns of `chain` in a 3 × nv row-major buffer.
-fn clear_chain(chain: &[usize], nv: usize, out: &mut [f64]) {
-    for &k in chain {
-        out[k] = 0.0;
-        out[nv + k] = 0.0;
-        out[2 * nv + k] = 0.0;
-    }
-}
-
 /// Advances the simulation by one step of `sm.config.dt`.
 ///
 /// # Errors
-/// [`StepError`] on a non-finite state/torque/force or a solver failure; the state is then left at the
-/// start of the step.
+/// [`StepError`] on a non-finite state/torque/force, a degenerate state or a solver failure; inputs are
+/// checked before anything changes.
 pub fn step(sm: &SimModel, sd: &mut SimData) -> Result<(), StepError> {
     check_inputs(sm, sd)?;
     match sm.config.integrator {
@@ -593,58 +625,124 @@ pub fn step(sm: &SimModel, sd: &mut SimData) -> Result<(), StepError> {
     Ok(())
 }
 
-/// Rejects non-finite state, targets and wrenches before anything is computed.
+/// `Err(NonFinite)` for the first non-finite `(index, value)` of `values`; `body_of` names the body of
+/// an index.
+fn ensure_finite<'a>(
+    env: usize,
+    quantity: &'static str,
+    mut values: impl Iterator<Item = (usize, f64)>,
+    body_of: impl FnOnce(usize) -> &'a str,
+) -> Result<(), StepError> {
+    match values.find(|(_, x)| !x.is_finite()) {
+        None => Ok(()),
+        Some((index, value)) => Err(StepError::NonFinite {
+            env,
+            body: body_of(index).to_string(),
+            quantity,
+            index,
+            value,
+        }),
+    }
+}
+
+/// `(index, value)` pairs of a vector.
+fn indexed(x: &DVector<f64>) -> impl Iterator<Item = (usize, f64)> + '_ {
+    x.iter().copied().enumerate()
+}
+
+/// A rigid-body algorithm's input error as a step error naming the environment and the body.
+pub(crate) fn input_error(sm: &SimModel, env: usize, e: InputError) -> StepError {
+    match e {
+        InputError::DegenerateQuaternion { joint, norm } => StepError::Degenerate {
+            env,
+            body: sm
+                .model
+                .joint_id(&joint)
+                .map_or(joint, |j| sm.model.bodies()[j.0].name.clone()),
+            quantity: "free-flyer quaternion norm",
+            value: norm,
+        },
+        InputError::NotPositiveDefinite { dof, value } => StepError::Degenerate {
+            env,
+            body: sm.body_name_of_dof(dof).to_string(),
+            quantity: "mass matrix pivot",
+            value,
+        },
+        InputError::NonFinite { what, index, value } => StepError::NonFinite {
+            env,
+            body: if what == "q" {
+                sm.body_name_of_q(index)
+            } else {
+                sm.body_name_of_dof(index)
+            }
+            .to_string(),
+            quantity: what,
+            index,
+            value,
+        },
+        error => StepError::Input { env, error },
+    }
+}
+
+/// True when every entry is finite.
+#[inline]
+fn all_finite(x: &[f64]) -> bool {
+    x.iter().all(|v| v.is_finite())
+}
+
+/// Rejects non-finite state, PD commands and wrenches before anything is computed.
 fn check_inputs(sm: &SimModel, sd: &SimData) -> Result<(), StepError> {
+    // Fast path: everything finite.
+    let pd = &sd.pd;
+    if all_finite(sd.q.as_slice())
+        && all_finite(sd.v.as_slice())
+        && [&pd.kp, &pd.kd, &pd.q_target, &pd.v_target, &pd.tau_ff]
+            .iter()
+            .all(|x| all_finite(x))
+        && sd.external.iter().all(|w| {
+            all_finite(w.force.as_slice())
+                && all_finite(w.torque.as_slice())
+                && all_finite(w.point.as_slice())
+        })
+    {
+        return Ok(());
+    }
+    // Find and name the first offending value.
     let env = sd.env_index;
-    if let Some((i, &x)) = sd.q.iter().enumerate().find(|(_, x)| !x.is_finite()) {
-        return Err(StepError::NonFinite {
-            env,
-            body: sm.body_name_of_q(i).to_string(),
-            quantity: "q",
-            index: i,
-            value: x,
-        });
-    }
-    if let Some((i, &x)) = sd.v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
-        return Err(StepError::NonFinite {
-            env,
-            body: sm.body_name_of_dof(i).to_string(),
-            quantity: "v",
-            index: i,
-            value: x,
-        });
-    }
-    for (a, act) in sm.actuators.iter().enumerate() {
-        let vals = [
-            sd.pd.kp[a],
-            sd.pd.kd[a],
-            sd.pd.q_target[a],
-            sd.pd.v_target[a],
-            sd.pd.tau_ff[a],
-        ];
-        if let Some(&x) = vals.iter().find(|x| !x.is_finite()) {
-            return Err(StepError::NonFinite {
-                env,
-                body: sm.model.bodies()[act.joint.0].name.clone(),
-                quantity: "pd command",
-                index: a,
-                value: x,
-            });
-        }
-    }
-    for (b, w) in sd.external.iter().enumerate() {
-        let all = w.force.iter().chain(w.torque.iter()).chain(w.point.iter());
-        if let Some(&x) = all.clone().find(|x| !x.is_finite()) {
-            return Err(StepError::NonFinite {
-                env,
-                body: sm.model.bodies()[b].name.clone(),
-                quantity: "external wrench",
-                index: b,
-                value: x,
-            });
-        }
-    }
-    Ok(())
+    let bodies = sm.model.bodies();
+    ensure_finite(env, "q", indexed(&sd.q), |i| sm.body_name_of_q(i))?;
+    ensure_finite(env, "v", indexed(&sd.v), |i| sm.body_name_of_dof(i))?;
+    let commands = (0..sm.actuators.len()).flat_map(|a| {
+        [
+            pd.kp[a],
+            pd.kd[a],
+            pd.q_target[a],
+            pd.v_target[a],
+            pd.tau_ff[a],
+        ]
+        .map(|x| (a, x))
+    });
+    ensure_finite(env, "pd command", commands, |a| {
+        &bodies[sm.actuators[a].joint.0].name
+    })?;
+    let wrenches = sd.external.iter().enumerate().flat_map(|(b, w)| {
+        w.force
+            .iter()
+            .chain(w.torque.iter())
+            .chain(w.point.iter())
+            .map(move |&x| (b, x))
+    });
+    ensure_finite(env, "external wrench", wrenches, |b| &bodies[b].name)
+}
+
+/// Checks the new state for non-finite values.
+fn check_state(sm: &SimModel, sd: &SimData) -> Result<(), StepError> {
+    let env = sd.env_index;
+    ensure_finite(env, "acceleration", indexed(&sd.acc), |i| {
+        sm.body_name_of_dof(i)
+    })?;
+    ensure_finite(env, "v", indexed(&sd.v), |i| sm.body_name_of_dof(i))?;
+    ensure_finite(env, "q", indexed(&sd.q), |i| sm.body_name_of_q(i))
 }
 
 /// Semi-implicit Euler step with contacts, limits, implicit PD and damping.
@@ -652,9 +750,9 @@ fn step_euler(sm: &SimModel, sd: &mut SimData) -> Result<(), StepError> {
     let m = &sm.model;
     let dt = sm.config.dt;
     let nv = m.nv;
-    // ---- positions: kinematics, joint Jacobians, collision, mass matrix ----
-    core::kinematics(m, &mut sd.data, &sd.q);
-    core::mass_matrix(m, &mut sd.data, &mut sd.composite);
+    let env = sd.env_index;
+    // ---- positions: placements, world motion subspaces and M (the crate's CRBA); narrow phase ----
+    crate::crba(m, &mut sd.data, sd.q.as_slice()).map_err(|e| input_error(sm, env, e))?;
     collide(
         &sm.shapes,
         &sm.env,
@@ -663,67 +761,101 @@ fn step_euler(sm: &SimModel, sd: &mut SimData) -> Result<(), StepError> {
     );
     if sd.contacts.len() > sm.max_contacts {
         return Err(StepError::TooManyContacts {
-            env: sd.env_index,
+            env,
             contacts: sd.contacts.len(),
             capacity: sm.max_contacts,
         });
     }
-    // ---- velocities: bias forces and passive damping ----
-    core::bias_forces(m, &mut sd.data, &sd.q, &sd.v);
+    // ---- velocities: bias forces (and body twists) from the CRBA's kinematics; passive damping ----
+    core::bias_forces(
+        m,
+        &sd.data.world_from_body,
+        &sd.data.joint_jacobians,
+        sd.v.as_slice(),
+        &mut sd.world_velocity,
+        &mut sd.bias,
+        &mut sd.data.nle,
+    );
     let damping = m.damping();
     for k in 0..nv {
         sd.tau_passive[k] = -damping[k] * sd.v[k];
         sd.implicit_diag[k] = damping[k];
     }
     // ---- actuation: PD with clipping; unclipped kd goes to the implicit diagonal ----
-    actuation(sm, sd);
+    pd_torques(
+        sm,
+        &sd.pd,
+        sd.q.as_slice(),
+        sd.v.as_slice(),
+        &mut sd.tau_actuator,
+        &mut sd.clipped,
+    );
+    for (a, act) in sm.actuators.iter().enumerate() {
+        if !sd.clipped[a] {
+            sd.implicit_diag[act.idx_v] += sd.pd.kd[a];
+        }
+    }
     // ---- external wrenches ----
     external_forces(sm, sd);
-    // ---- factor M̃ = M + dt·K and the free acceleration ----
-    for k in 0..nv {
-        sd.data.mass_matrix[(k, k)] += dt * sd.implicit_diag[k];
+    // ---- factor M̃ = M + dt·K (the crate's LTDL) and the free acceleration ----
+    let mm = sd.data.mass_matrix.as_mut_slice();
+    for (k, kd) in sd.implicit_diag.iter().enumerate() {
+        mm[k * nv + k] += dt * kd;
     }
-    core::factor(m, &mut sd.data);
+    crate::ltdl_factor(m, &mut sd.data).map_err(|e| input_error(sm, env, e))?;
     for k in 0..nv {
         sd.acc_free[k] =
             sd.tau_actuator[k] + sd.tau_passive[k] + sd.tau_external[k] - sd.data.nle[k];
     }
-    core::solve_in_place(m, &sd.data, &mut sd.acc_free);
+    crate::ltdl_solve_in_place(m, &sd.data, sd.acc_free.as_mut_slice())
+        .map_err(|e| input_error(sm, env, e))?;
     // ---- constraint solve ----
     constraints(sm, sd)?;
-    // ---- integration on the manifold ----
+    // ---- integration on the manifold: v ← v + dt·a, q ← q ⊕ dt·v (the crate's integrate) ----
     for k in 0..nv {
         sd.v[k] += dt * sd.acc[k];
+        sd.rk.dq[k] = dt * sd.v[k];
     }
-    core::integrate_in_place(m, &mut sd.q, &sd.v, dt, &mut sd.rk.qs);
+    crate::integrate(
+        m,
+        sd.q.as_slice(),
+        sd.rk.dq.as_slice(),
+        sd.rk.qs.as_mut_slice(),
+    )
+    .map_err(|e| input_error(sm, env, e))?;
+    std::mem::swap(&mut sd.q, &mut sd.rk.qs);
     check_state(sm, sd)
 }
 
-/// Actuator torques into `sd.tau_actuator`, implicit kd into `sd.implicit_diag`.
-fn actuation(sm: &SimModel, sd: &mut SimData) {
-    sd.tau_actuator.fill(0.0);
+/// PD torques of every actuator at (q, v) into `tau` (other entries zero) and their clipping flags.
+fn pd_torques(
+    sm: &SimModel,
+    pd: &PdControl,
+    q: &[f64],
+    v: &[f64],
+    tau: &mut DVector<f64>,
+    clipped: &mut [bool],
+) {
+    tau.fill(0.0);
     let effort = sm.model.effort_limit();
     for (a, act) in sm.actuators.iter().enumerate() {
         let k = act.idx_v;
-        let (tau, clipped) = pd_torque(
-            sd.pd.kp[a],
-            sd.pd.kd[a],
-            sd.pd.q_target[a],
-            sd.pd.v_target[a],
-            sd.pd.tau_ff[a],
-            sd.q[act.idx_q],
-            sd.v[k],
+        let (t, c) = pd_torque(
+            pd.kp[a],
+            pd.kd[a],
+            pd.q_target[a],
+            pd.v_target[a],
+            pd.tau_ff[a],
+            q[act.idx_q],
+            v[k],
             effort[k],
         );
-        sd.tau_actuator[k] = tau;
-        sd.clipped[a] = clipped;
-        if !clipped {
-            sd.implicit_diag[k] += sd.pd.kd[a];
-        }
+        tau[k] = t;
+        clipped[a] = c;
     }
 }
 
-/// Generalised forces of the external wrenches: τ = J_pᵀ f + J_ωᵀ τ_w.
+/// Generalised forces of the external wrenches: τ = J_pᵀ f + J_ωᵀ τ_w, into `sd.tau_external`.
 fn external_forces(sm: &SimModel, sd: &mut SimData) {
     sd.tau_external.fill(0.0);
     for (b, w) in sd.external.iter().enumerate().skip(1) {
@@ -731,11 +863,9 @@ fn external_forces(sm: &SimModel, sd: &mut SimData) {
             continue;
         }
         for &k in &sm.chains[b] {
-            let col = sd.data.joint_jacobians.column(k);
-            let lin = Vector3::new(col[0], col[1], col[2]);
-            let ang = Vector3::new(col[3], col[4], col[5]);
-            let vp = lin + ang.cross(&w.point);
-            sd.tau_external[k] += vp.dot(&w.force) + ang.dot(&w.torque);
+            let s = core::jac_column(&sd.data.joint_jacobians, k);
+            let vp = s.linear + s.angular.cross(&w.point);
+            sd.tau_external[k] += vp.dot(&w.force) + s.angular.dot(&w.torque);
         }
     }
 }
@@ -747,58 +877,38 @@ fn constraints(sm: &SimModel, sd: &mut SimData) -> Result<(), StepError> {
     let dt = sm.config.dt;
     let params = &sm.config.contact;
     let (kstiff, bdamp) = params.stiffness_damping(dt);
-    // Contact frames.
+    let per = match params.cone {
+        ConeKind::Elliptic => 3,
+        ConeKind::Pyramidal => 4,
+    };
+    // ---- rows: contact directions on their bodies (n, t1, t2 or the pyramid edges), then limits ----
     sd.contact_frames.clear();
-    for c in &sd.contacts {
-        sd.contact_frames.push(contact_frame(&c.normal));
-    }
-    // ---- rows: contact Jacobians (and pyramid edges), then joint limits ----
-    sd.rows_jac.clear();
+    sd.rows.clear();
     sd.rows_body.clear();
     sd.rows_pos.clear();
     sd.rows_kind.clear();
     for (ci, c) in sd.contacts.iter().enumerate() {
-        let chain = &sm.chains[c.body.0];
-        point_jacobian(chain, &sd.data, &c.point, nv, &mut sd.point_jac);
-        let fr = &sd.contact_frames[ci];
-        let dir_rows: [[f64; 3]; 4];
-        let ndir = match params.cone {
-            ConeKind::Elliptic => {
-                dir_rows = [
-                    [fr[(0, 0)], fr[(0, 1)], fr[(0, 2)]],
-                    [fr[(1, 0)], fr[(1, 1)], fr[(1, 2)]],
-                    [fr[(2, 0)], fr[(2, 1)], fr[(2, 2)]],
-                    [0.0; 3],
-                ];
-                3
-            }
-            ConeKind::Pyramidal => {
-                let mu = c.friction;
-                let e = |s: f64, t: usize| -> [f64; 3] {
-                    [
-                        fr[(0, 0)] + s * mu * fr[(t, 0)],
-                        fr[(0, 1)] + s * mu * fr[(t, 1)],
-                        fr[(0, 2)] + s * mu * fr[(t, 2)],
-                    ]
-                };
-                dir_rows = [e(1.0, 1), e(-1.0, 1), e(1.0, 2), e(-1.0, 2)];
-                4
-            }
+        let fr = contact_frame(&c.normal);
+        sd.contact_frames.push(fr);
+        let row = |r: usize| Vector3::new(fr[(r, 0)], fr[(r, 1)], fr[(r, 2)]);
+        let (n, t1, t2) = (row(0), row(1), row(2));
+        let mu = c.friction;
+        let dirs = match params.cone {
+            ConeKind::Elliptic => [n, t1, t2, Vector3::zeros()],
+            ConeKind::Pyramidal => [n + t1 * mu, n - t1 * mu, n + t2 * mu, n - t2 * mu],
         };
-        for (r, d) in dir_rows.iter().enumerate().take(ndir) {
-            let base = sd.rows_jac.len();
-            sd.rows_jac.resize(base + nv, 0.0);
-            for &k in chain {
-                sd.rows_jac[base + k] = d[0] * sd.point_jac[k]
-                    + d[1] * sd.point_jac[nv + k]
-                    + d[2] * sd.point_jac[2 * nv + k];
-            }
-            sd.rows_body.push(c.body.0);
+        let b = c.body.0;
+        let chain_len = sm.chains[b].len();
+        for (r, d) in dirs.iter().take(per).enumerate() {
+            // Row velocity d · (V_lin + V_ang × p) = (d, p × d) · V_b.
+            let pd = c.point.cross(d);
+            sd.rows
+                .push_body_row(b, chain_len, [d.x, d.y, d.z, pd.x, pd.y, pd.z]);
+            sd.rows_body.push(b);
             let is_friction = params.cone == ConeKind::Elliptic && r > 0;
             sd.rows_pos.push(if is_friction { 0.0 } else { -c.depth });
             sd.rows_kind.push(RowKind::Contact { contact: ci });
         }
-        clear_chain(chain, nv, &mut sd.point_jac);
     }
     sd.active_limits = 0;
     if sm.config.joint_limits {
@@ -813,66 +923,47 @@ fn constraints(sm: &SimModel, sd: &mut SimData) -> Result<(), StepError> {
             } else {
                 continue;
             };
-            let base = sd.rows_jac.len();
-            sd.rows_jac.resize(base + nv, 0.0);
-            sd.rows_jac[base + act.idx_v] = sign;
-            sd.rows_body.push(act.joint.0);
+            let b = act.joint.0;
+            sd.rows.push_dof_row(act.idx_v, b, sm.chains[b].len(), sign);
+            sd.rows_body.push(b);
             sd.rows_pos.push(dist);
             sd.rows_kind.push(RowKind::Limit);
             sd.active_limits += 1;
         }
     }
     let n = sd.rows_body.len();
-    // ---- Delassus A = Yᵀ D⁻¹ Y with Y = L⁻ᵀ Jᵀ (tree-sparse) ----
-    sd.rows_y.clear();
-    sd.rows_y.extend_from_slice(&sd.rows_jac);
-    for r in 0..n {
-        let chain = &sm.chains[sd.rows_body[r]];
-        core::solve_lt_on_chain(&sd.data, chain, &mut sd.rows_y[r * nv..(r + 1) * nv], m);
-    }
-    let dinv = &sd.data.mass_matrix_factor_dinv;
+    // ---- Delassus A = J M̃⁻¹ Jᵀ through the factor; v and a₀ reduced to the row sources ----
     sd.program.reset(n);
-    for a in 0..n {
-        let ya = &sd.rows_y[a * nv..(a + 1) * nv];
-        let chain_a = &sm.chains[sd.rows_body[a]];
-        for b in a..n {
-            let yb = &sd.rows_y[b * nv..(b + 1) * nv];
-            let mut s = 0.0;
-            for &k in chain_a {
-                s += ya[k] * yb[k] * dinv[k];
-            }
-            sd.program.h[a * n + b] = s;
-            sd.program.h[b * n + a] = s;
-        }
-    }
+    let jac = &sd.data.joint_jacobians;
+    sd.rows.delassus(
+        &sm.chains,
+        jac,
+        sd.data.mass_matrix_factor.as_slice(),
+        &sd.data.mass_matrix_factor_dinv,
+        nv,
+        &mut sd.program.h,
+    );
+    sd.rows.reduce(
+        &sm.chains,
+        jac,
+        &sd.world_velocity,
+        sd.v.as_slice(),
+        sd.acc_free.as_slice(),
+    );
     // ---- regulariser, reference acceleration and the linear term ----
     let mut r = 0;
     while r < n {
         let (len, depth, mu) = match sd.rows_kind[r] {
             RowKind::Contact { contact } => {
                 let c = &sd.contacts[contact];
-                (
-                    if params.cone == ConeKind::Elliptic {
-                        3
-                    } else {
-                        4
-                    },
-                    c.depth,
-                    c.friction,
-                )
+                (per, c.depth, c.friction)
             }
             RowKind::Limit => (1, -sd.rows_pos[r], 0.0),
         };
         let d = params.solimp.impedance(depth);
         let ratio = (1.0 - d) / d;
         for i in r..r + len {
-            let jrow = &sd.rows_jac[i * nv..(i + 1) * nv];
-            let chain = &sm.chains[sd.rows_body[i]];
-            let (mut vel, mut afree) = (0.0, 0.0);
-            for &k in chain {
-                vel += jrow[k] * sd.v[k];
-                afree += jrow[k] * sd.acc_free[k];
-            }
+            let (vel, afree) = sd.rows.row_velocity_and_free_acc(i);
             let aii = sd.program.h[i * n + i];
             let reg = match (sd.rows_kind[i], params.cone) {
                 (RowKind::Contact { .. }, ConeKind::Elliptic) if i > r => {
@@ -904,11 +995,6 @@ fn constraints(sm: &SimModel, sd: &mut SimData) -> Result<(), StepError> {
     // ---- warm start from the previous step's contact forces ----
     sd.lambda.clear();
     sd.lambda.resize(n, 0.0);
-    let per = if params.cone == ConeKind::Elliptic {
-        3
-    } else {
-        4
-    };
     for (ci, c) in sd.contacts.iter().enumerate() {
         let key = c.key();
         if let Some(p) = sd.warm_keys.iter().position(|&k| k == key) {
@@ -920,7 +1006,12 @@ fn constraints(sm: &SimModel, sd: &mut SimData) -> Result<(), StepError> {
     if n > 0 {
         match sm.config.solver {
             SolverKind::Pgs => {
-                sd.pgs_info = solve_pgs(&sd.program, &mut sd.lambda, &sm.config.pgs);
+                sd.pgs_info = solve_fast(
+                    &sd.program,
+                    &mut sd.lambda,
+                    &sm.config.pgs,
+                    &mut sd.active_set,
+                );
             }
             SolverKind::Clarabel => {
                 let solver = sd
@@ -937,15 +1028,13 @@ fn constraints(sm: &SimModel, sd: &mut SimData) -> Result<(), StepError> {
             }
         }
     }
-    if let Some((i, &x)) = sd.lambda.iter().enumerate().find(|(_, x)| !x.is_finite()) {
-        return Err(StepError::NonFinite {
-            env: sd.env_index,
-            body: m.bodies()[sd.rows_body[i]].name.clone(),
-            quantity: "constraint force",
-            index: i,
-            value: x,
-        });
-    }
+    let bodies = m.bodies();
+    ensure_finite(
+        sd.env_index,
+        "constraint force",
+        sd.lambda.iter().copied().enumerate(),
+        |i| &bodies[sd.rows_body[i]].name,
+    )?;
     // ---- keep the solution for the next warm start ----
     sd.new_keys.clear();
     sd.new_vals.clear();
@@ -957,20 +1046,17 @@ fn constraints(sm: &SimModel, sd: &mut SimData) -> Result<(), StepError> {
     }
     std::mem::swap(&mut sd.warm_keys, &mut sd.new_keys);
     std::mem::swap(&mut sd.warm_vals, &mut sd.new_vals);
-    // ---- generalised constraint force Jᵀ f and the constrained acceleration ----
+    // ---- generalised constraint force Jᵀ f and the constrained acceleration a₀ + M̃⁻¹ Jᵀ f ----
     sd.tau_constraint.fill(0.0);
-    for i in 0..n {
-        let f = sd.lambda[i];
-        if f == 0.0 {
-            continue;
-        }
-        let jrow = &sd.rows_jac[i * nv..(i + 1) * nv];
-        for &k in &sm.chains[sd.rows_body[i]] {
-            sd.tau_constraint[k] += jrow[k] * f;
-        }
-    }
+    sd.rows.add_transpose_times(
+        &sm.chains,
+        &sd.data.joint_jacobians,
+        &sd.lambda,
+        sd.tau_constraint.as_mut_slice(),
+    );
     sd.tmp_nv.copy_from(&sd.tau_constraint);
-    core::solve_in_place(m, &sd.data, &mut sd.tmp_nv);
+    crate::ltdl_solve_in_place(m, &sd.data, sd.tmp_nv.as_mut_slice())
+        .map_err(|e| input_error(sm, sd.env_index, e))?;
     for k in 0..nv {
         sd.acc[k] = sd.acc_free[k] + sd.tmp_nv[k];
     }
@@ -1000,84 +1086,43 @@ fn constraints(sm: &SimModel, sd: &mut SimData) -> Result<(), StepError> {
     Ok(())
 }
 
-/// Checks the new state for non-finite values.
-fn check_state(sm: &SimModel, sd: &SimData) -> Result<(), StepError> {
-    let env = sd.env_index;
-    if let Some((i, &x)) = sd.acc.iter().enumerate().find(|(_, x)| !x.is_finite()) {
-        return Err(StepError::NonFinite {
-            env,
-            body: sm.body_name_of_dof(i).to_string(),
-            quantity: "acceleration",
-            index: i,
-            value: x,
-        });
-    }
-    if let Some((i, &x)) = sd.v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
-        return Err(StepError::NonFinite {
-            env,
-            body: sm.body_name_of_dof(i).to_string(),
-            quantity: "v",
-            index: i,
-            value: x,
-        });
-    }
-    if let Some((i, &x)) = sd.q.iter().enumerate().find(|(_, x)| !x.is_finite()) {
-        return Err(StepError::NonFinite {
-            env,
-            body: sm.body_name_of_q(i).to_string(),
-            quantity: "q",
-            index: i,
-            value: x,
-        });
-    }
-    Ok(())
-}
-
-/// Contact-free acceleration at (q, v) with explicit PD, damping and external wrenches, into `out`.
+/// Contact-free acceleration at (q, v) with explicit PD, damping and external wrenches, into
+/// `sd.rk.ka[which]`.
 fn free_acceleration(
     sm: &SimModel,
     sd: &mut SimData,
     q: &DVector<f64>,
     v: &DVector<f64>,
     which: usize,
-) {
+) -> Result<(), StepError> {
     let m = &sm.model;
-    core::kinematics(m, &mut sd.data, q);
-    core::mass_matrix(m, &mut sd.data, &mut sd.composite);
-    core::bias_forces(m, &mut sd.data, q, v);
-    core::factor(m, &mut sd.data);
+    let env = sd.env_index;
+    crate::crba(m, &mut sd.data, q.as_slice()).map_err(|e| input_error(sm, env, e))?;
+    core::bias_forces(
+        m,
+        &sd.data.world_from_body,
+        &sd.data.joint_jacobians,
+        v.as_slice(),
+        &mut sd.world_velocity,
+        &mut sd.bias,
+        &mut sd.data.nle,
+    );
+    crate::ltdl_factor(m, &mut sd.data).map_err(|e| input_error(sm, env, e))?;
+    pd_torques(
+        sm,
+        &sd.pd,
+        q.as_slice(),
+        v.as_slice(),
+        &mut sd.tau_actuator,
+        &mut sd.clipped,
+    );
+    external_forces(sm, sd);
     let damping = m.damping();
-    let effort = m.effort_limit();
     let out = &mut sd.rk.ka[which];
     for k in 0..m.nv {
-        out[k] = -damping[k] * v[k] - sd.data.nle[k];
+        out[k] = sd.tau_actuator[k] + sd.tau_external[k] - damping[k] * v[k] - sd.data.nle[k];
     }
-    for (a, act) in sm.actuators.iter().enumerate() {
-        let (tau, _) = pd_torque(
-            sd.pd.kp[a],
-            sd.pd.kd[a],
-            sd.pd.q_target[a],
-            sd.pd.v_target[a],
-            sd.pd.tau_ff[a],
-            q[act.idx_q],
-            v[act.idx_v],
-            effort[act.idx_v],
-        );
-        out[act.idx_v] += tau;
-    }
-    sd.tau_external.fill(0.0);
-    for (b, w) in sd.external.iter().enumerate().skip(1) {
-        for &k in &sm.chains[b] {
-            let col = sd.data.joint_jacobians.column(k);
-            let lin = Vector3::new(col[0], col[1], col[2]);
-            let ang = Vector3::new(col[3], col[4], col[5]);
-            sd.tau_external[k] += (lin + ang.cross(&w.point)).dot(&w.force) + ang.dot(&w.torque);
-        }
-    }
-    for k in 0..m.nv {
-        out[k] += sd.tau_external[k];
-    }
-    core::solve_in_place(m, &sd.data, out);
+    crate::ltdl_solve_in_place(m, &sd.data, out.as_mut_slice()).map_err(|e| input_error(sm, env, e))
 }
 
 /// Classic RK4 on (q, v), in its Runge-Kutta-Munthe-Kaas form on the free flyer's SE(3) (stage
@@ -1085,6 +1130,7 @@ fn free_acceleration(
 fn step_rk4(sm: &SimModel, sd: &mut SimData) -> Result<(), StepError> {
     let m = &sm.model;
     let dt = sm.config.dt;
+    let env = sd.env_index;
     sd.rk.q0.copy_from(&sd.q);
     sd.rk.v0.copy_from(&sd.v);
     let weights = [0.5 * dt, 0.5 * dt, dt];
@@ -1094,35 +1140,54 @@ fn step_rk4(sm: &SimModel, sd: &mut SimData) -> Result<(), StepError> {
     let mut vs = std::mem::take(&mut sd.tmp_nv);
     qs.copy_from(&sd.rk.q0);
     vs.copy_from(&sd.rk.v0);
-    free_acceleration(sm, sd, &qs, &vs, 0);
+    let mut result = free_acceleration(sm, sd, &qs, &vs, 0);
     for s in 1..4 {
+        if result.is_err() {
+            break;
+        }
         // State of stage s: q = q0 ⊕ h·kv[s−1], v = v0 + h·ka[s−1].
         let h = weights[s - 1];
-        qs.copy_from(&sd.rk.q0);
-        core::integrate_in_place(m, &mut qs, &sd.rk.kv[s - 1], h, &mut sd.rk.qs);
         for k in 0..m.nv {
+            sd.rk.dq[k] = h * sd.rk.kv[s - 1][k];
             vs[k] = sd.rk.v0[k] + h * sd.rk.ka[s - 1][k];
+        }
+        result = crate::integrate(
+            m,
+            sd.rk.q0.as_slice(),
+            sd.rk.dq.as_slice(),
+            qs.as_mut_slice(),
+        )
+        .map_err(|e| input_error(sm, env, e));
+        if result.is_err() {
+            break;
         }
         // Tangent velocity at q0 (RKMK): kv = dexp⁻¹(ξ) v with ξ = h·kv[s−1] for the free flyer.
         let (done, rest) = sd.rk.kv.split_at_mut(s);
         rest[0].copy_from(&vs);
         core::dexp_inv_correct(m, &done[s - 1], h, &mut rest[0]);
-        free_acceleration(sm, sd, &qs, &vs, s);
+        result = free_acceleration(sm, sd, &qs, &vs, s);
     }
-    // Combine: v = v0 + dt/6 (a1 + 2a2 + 2a3 + a4), q = q0 ⊕ dt/6 (v1 + 2v2 + 2v3 + v4).
-    for k in 0..m.nv {
-        let kv =
-            (sd.rk.kv[0][k] + 2.0 * sd.rk.kv[1][k] + 2.0 * sd.rk.kv[2][k] + sd.rk.kv[3][k]) / 6.0;
-        let ka =
-            (sd.rk.ka[0][k] + 2.0 * sd.rk.ka[1][k] + 2.0 * sd.rk.ka[2][k] + sd.rk.ka[3][k]) / 6.0;
-        vs[k] = kv;
-        sd.acc[k] = ka;
-        sd.v[k] = sd.rk.v0[k] + dt * ka;
+    if result.is_ok() {
+        // Combine: v = v0 + dt/6 (a1 + 2a2 + 2a3 + a4), q = q0 ⊕ dt/6 (v1 + 2v2 + 2v3 + v4).
+        let (kv, ka) = (&sd.rk.kv, &sd.rk.ka);
+        for k in 0..m.nv {
+            let vk = (kv[0][k] + 2.0 * kv[1][k] + 2.0 * kv[2][k] + kv[3][k]) / 6.0;
+            let ak = (ka[0][k] + 2.0 * ka[1][k] + 2.0 * ka[2][k] + ka[3][k]) / 6.0;
+            sd.rk.dq[k] = dt * vk;
+            sd.acc[k] = ak;
+            sd.v[k] = sd.rk.v0[k] + dt * ak;
+        }
+        result = crate::integrate(
+            m,
+            sd.rk.q0.as_slice(),
+            sd.rk.dq.as_slice(),
+            sd.q.as_mut_slice(),
+        )
+        .map_err(|e| input_error(sm, env, e));
     }
-    sd.q.copy_from(&sd.rk.q0);
-    core::integrate_in_place(m, &mut sd.q, &vs, dt, &mut qs);
     sd.rk.qs = qs;
     sd.tmp_nv = vs;
+    result?;
     sd.contacts.clear();
     sd.contact_forces.clear();
     check_state(sm, sd)
@@ -1154,8 +1219,11 @@ impl Sim {
     }
 
     /// World placement of a body at the current state (recomputes kinematics).
-    pub fn body_pose(&mut self, b: BodyId) -> SE3 {
-        core::kinematics(&self.model.model, &mut self.data.data, &self.data.q);
-        self.data.data.world_from_body[b.0]
+    ///
+    /// # Errors
+    /// A degenerate or non-finite configuration, see [`super::readout::try_refresh`].
+    pub fn body_pose(&mut self, b: BodyId) -> Result<SE3, StepError> {
+        super::readout::try_refresh(&self.model, &mut self.data)?;
+        Ok(super::readout::body_pose(&self.data, b))
     }
 }
