@@ -11,7 +11,7 @@ use nalgebra::Vector3;
 use sim_support::g1_sim;
 
 /// A change that makes one input non-finite.
-type Spoil = dyn Fn(&mut hafo_dynamics::sim::SimData);
+type Spoil<'a> = dyn Fn(&mut hafo_dynamics::sim::SimData) + 'a;
 
 #[test]
 fn non_finite_inputs_name_body_and_quantity() {
@@ -24,7 +24,7 @@ fn non_finite_inputs_name_body_and_quantity() {
     let knee_body = sm.model.bodies()[knee.id.0].name.clone();
     let iv = sm.model.idx_v(knee.id);
     let a = sm.actuator_index("left_knee_joint").unwrap();
-    let cases: [(&str, Box<Spoil>, usize); 4] = [
+    let cases: [(&str, Box<Spoil<'_>>, usize); 4] = [
         ("v", Box::new(move |sd| sd.v[iv] = f64::NAN), iv),
         ("q", Box::new(|sd| sd.q[0] = f64::INFINITY), 0),
         ("pd command", Box::new(move |sd| sd.pd.kp[a] = f64::NAN), a),
