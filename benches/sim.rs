@@ -1,5 +1,6 @@
 //! Simulation benchmarks: one G1 step standing on its foot contacts (dt 0.005 and 0.002), batched
-//! throughput on 2 threads, and the contact solvers (PGS vs Clarabel) on the same G1 program.
+//! throughput on 2 threads, and the contact solvers (the fast solver — PGS sweeps then the active-set
+//! step —, PGS alone, Clarabel) on the same G1 program, warm (from its solution) and cold (from zero).
 //!
 //! MuJoCo 4.0.1's `mj_step` on the same case (8 foot spheres, nothing else colliding) takes 25-29 µs on
 //! this machine kind (`../shared/reference/anchors.md`).
@@ -107,6 +108,13 @@ fn bench_solvers(c: &mut Criterion) {
         g.bench_function(format!("fast_warm_{label}_{}rows", prog.n), |b| {
             b.iter_batched_ref(
                 || warm.clone(),
+                |f| solve_fast(&prog, f, &settings, &mut work),
+                BatchSize::SmallInput,
+            )
+        });
+        g.bench_function(format!("fast_cold_{label}_{}rows", prog.n), |b| {
+            b.iter_batched_ref(
+                || vec![0.0; prog.n],
                 |f| solve_fast(&prog, f, &settings, &mut work),
                 BatchSize::SmallInput,
             )
