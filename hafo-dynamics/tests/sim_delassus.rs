@@ -4,19 +4,12 @@
 
 mod sim_support;
 
-use hafo_dynamics::sim::{step, ConeKind, ContactParams, SimConfig};
+use hafo_dynamics::sim::{step, ConeKind};
 use nalgebra::DMatrix;
 use sim_support::g1_sim;
 
 fn check(cone: ConeKind) {
-    let config = SimConfig {
-        dt: 0.005,
-        contact: ContactParams {
-            cone,
-            ..ContactParams::default()
-        },
-        ..SimConfig::default()
-    };
+    let config = sim_support::config_with(0.005, cone);
     let (sm, mut sd, spec) = g1_sim(10.0, config);
     for _ in 0..60 {
         step(&sm, &mut sd).unwrap();

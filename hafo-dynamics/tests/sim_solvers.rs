@@ -5,18 +5,11 @@ mod sim_support;
 
 use hafo_dynamics::sim::clarabel_solver::ClarabelContactSolver;
 use hafo_dynamics::sim::contact::solve_pgs;
-use hafo_dynamics::sim::{step, ConeKind, ContactParams, SimConfig, SolverKind};
+use hafo_dynamics::sim::{step, ConeKind, SimConfig, SolverKind};
 use sim_support::g1_sim;
 
 fn check_cone(cone: ConeKind) {
-    let config = SimConfig {
-        dt: 0.005,
-        contact: ContactParams {
-            cone,
-            ..ContactParams::default()
-        },
-        ..SimConfig::default()
-    };
+    let config = sim_support::config_with(0.005, cone);
     let (sm, mut sd, _) = g1_sim(10.0, config);
     let mut clarabel = ClarabelContactSolver::new(1e-10);
     let mut checked = 0;

@@ -69,19 +69,6 @@ fn dot6(a: &[f64; 6], b: &[f64; 6]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3] + a[4] * b[4] + a[5] * b[5]
 }
 
-/// A motion as a 6-vector `[linear; angular]`.
-#[inline(always)]
-pub(crate) fn motion6(m: &Motion) -> [f64; 6] {
-    [
-        m.linear.x,
-        m.linear.y,
-        m.linear.z,
-        m.angular.x,
-        m.angular.y,
-        m.angular.z,
-    ]
-}
-
 /// Column `k` of the world motion subspaces as a 6-vector.
 #[inline(always)]
 fn subspace(jac: &Matrix6xX<f64>, k: usize) -> [f64; 6] {
@@ -176,7 +163,7 @@ impl RowSources {
         for s in &mut self.sources {
             match s.kind {
                 SourceKind::Body(b) => {
-                    s.vel = motion6(&twists[b]);
+                    s.vel = twists[b].to_vector().into();
                     let mut a = [0.0; 6];
                     for &k in &chains[s.chain_body] {
                         let g = subspace(jac, k);

@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use hafo_dynamics::sim::{Environment, SimConfig, SimData, SimModel};
+use hafo_dynamics::sim::{ConeKind, ContactParams, Environment, SimConfig, SimData, SimModel};
 use hafo_dynamics::{
     BodyId, FrameOrBody, Geometry, Inertia, JointDynamics, JointKind, JointLimits, ModelBuilder,
     SE3,
@@ -82,4 +82,16 @@ pub fn g1_sim(scale: f64, config: SimConfig) -> (Arc<SimModel>, SimData, hafo_ro
         sd.q[j.idx_q] = j.default_position;
     }
     (sm, sd, spec)
+}
+
+/// Default settings with time step `dt` and friction cone `cone`.
+pub fn config_with(dt: f64, cone: ConeKind) -> SimConfig {
+    SimConfig {
+        dt,
+        contact: ContactParams {
+            cone,
+            ..ContactParams::default()
+        },
+        ..SimConfig::default()
+    }
 }
