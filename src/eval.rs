@@ -43,6 +43,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+use crate::env::config::bad;
 use crate::env::{
     HafoEnvConfig, HafoG1Env, Scenario, Thrust, ACTOR_OBS_DIM, CRITIC_OBS_DIM, NUM_JOINTS,
     NUM_LOWER, NUM_UPPER,
@@ -210,12 +211,6 @@ impl EvalConfig {
     /// # Errors
     /// [`HafoError::InvalidConfig`] naming the field.
     pub fn validate(&self) -> Result<(), HafoError> {
-        let bad =
-            |field: &'static str, value: f64, reason: &'static str| HafoError::InvalidConfig {
-                field,
-                value: value.to_string(),
-                reason,
-            };
         if self.num_envs == 0 {
             return Err(bad("eval.num_envs", 0.0, "need at least one episode"));
         }

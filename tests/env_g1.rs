@@ -1,33 +1,13 @@
 //! Integration tests of the HAFO G1 environment: spec, observation layout, action mapping, terminations,
 //! determinism, and a short PPO run.
 
-use hafo::env::{layout, ForceSetup, HafoEnvConfig, HafoG1Env, RandomizationConfig, NUM_LOWER};
-use hafo::ppo::{NetworkConfig, PpoConfig, Runner, RunnerConfig, StepBuffers, TrainConfig, VecEnv};
+mod common;
+
+use common::{quiet, started};
+
+use hafo::env::{layout, HafoEnvConfig, HafoG1Env, NUM_LOWER};
+use hafo::ppo::{NetworkConfig, PpoConfig, Runner, RunnerConfig, TrainConfig, VecEnv};
 use hafo::HafoError;
-
-/// A quiet configuration: no randomisation, no forces, no reset noise, α = 1 from the start.
-fn quiet(n: usize) -> HafoEnvConfig {
-    let mut c = HafoEnvConfig {
-        num_envs: n,
-        randomization: RandomizationConfig {
-            enabled: false,
-            ..RandomizationConfig::default()
-        },
-        forces: ForceSetup::disabled(),
-        ..HafoEnvConfig::default()
-    };
-    c.reset.lower_dof_scale = (1.0, 1.0);
-    c.reset.root_velocity = 0.0;
-    c.imitation.ramp_s = 0.0;
-    c
-}
-
-fn started(cfg: HafoEnvConfig) -> (HafoG1Env, StepBuffers) {
-    let mut env = HafoG1Env::new(cfg).unwrap();
-    let mut out = StepBuffers::new(env.spec());
-    env.reset(&mut out).unwrap();
-    (env, out)
-}
 
 #[test]
 fn spec_has_paper_dimensions() {

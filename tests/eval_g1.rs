@@ -2,37 +2,17 @@
 //! privileged observations, a delayed thrust leaves the trajectory bitwise unchanged until it starts, fixed
 //! commands hold, protocols are deterministic, and policy exports load (or fail with a clear error).
 
-use hafo::env::{
-    layout, ForceSetup, HafoEnvConfig, HafoG1Env, RandomizationConfig, Scenario, Thrust,
-};
+mod common;
+
+use common::{quiet, started};
+
+use hafo::env::{layout, HafoG1Env, Scenario, Thrust};
 use hafo::eval::{
     run_episodes, suspension, thrust_tolerance, Controller, EvalConfig, ExportedPolicy, ThrustMode,
     ZeroActions,
 };
-use hafo::ppo::{NetworkConfig, Runner, RunnerConfig, StepBuffers, TrainConfig, VecEnv};
+use hafo::ppo::{NetworkConfig, Runner, RunnerConfig, TrainConfig, VecEnv};
 use hafo::HafoError;
-
-fn quiet(n: usize) -> HafoEnvConfig {
-    let mut c = HafoEnvConfig {
-        num_envs: n,
-        randomization: RandomizationConfig {
-            enabled: false,
-            ..RandomizationConfig::default()
-        },
-        forces: ForceSetup::disabled(),
-        ..HafoEnvConfig::default()
-    };
-    c.reset.lower_dof_scale = (1.0, 1.0);
-    c.reset.root_velocity = 0.0;
-    c
-}
-
-fn started(cfg: HafoEnvConfig) -> (HafoG1Env, StepBuffers) {
-    let mut env = HafoG1Env::new(cfg).unwrap();
-    let mut out = StepBuffers::new(env.spec());
-    env.reset(&mut out).unwrap();
-    (env, out)
-}
 
 #[test]
 fn hand_forces_reach_the_critic_observation() {

@@ -334,7 +334,12 @@ impl Default for ObsScales {
     }
 }
 
-fn bad(field: &'static str, value: impl std::fmt::Debug, reason: &'static str) -> HafoError {
+/// An [`HafoError::InvalidConfig`] for `field` with the offending value.
+pub(crate) fn bad(
+    field: &'static str,
+    value: impl std::fmt::Debug,
+    reason: &'static str,
+) -> HafoError {
     HafoError::InvalidConfig {
         field,
         value: format!("{value:?}"),

@@ -7,6 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::config::bad;
 use crate::error::HafoError;
 
 /// A world-frame force on the pelvis origin during `[start_s, start_s + duration_s)` of each episode.
@@ -51,12 +52,6 @@ impl Scenario {
     /// # Errors
     /// [`HafoError::InvalidConfig`] naming the field.
     pub fn validate(&self) -> Result<(), HafoError> {
-        let bad =
-            |field: &'static str, value: f64, reason: &'static str| HafoError::InvalidConfig {
-                field,
-                value: value.to_string(),
-                reason,
-            };
         if let Some(x) = self.hand_forces.iter().flatten().find(|x| !x.is_finite()) {
             return Err(bad("scenario.hand_forces", *x, "must be finite"));
         }
