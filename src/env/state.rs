@@ -526,63 +526,64 @@ impl EnvState {
         }
         // Hand loads bounded by each arm's Jacobian and torque limits, plus the evaluation hand forces.
         self.hand_forces = [Vector3::zeros(); 2];
-        let mut states = [BodyState::default(); 2];
-        for side in 0..2 {
-            states[side] = frame_state(&self.sd, lay.hand_body[side], &lay.hand_placement[side]);
-        }
-        let mut hand_wrench = [
-            Wrench::force_at(
-                Vector3::from(self.scenario.hand_forces[0]),
-                states[0].position,
-            ),
-            Wrench::force_at(
-                Vector3::from(self.scenario.hand_forces[1]),
-                states[1].position,
-            ),
-        ];
-        if f.hand_loads_enabled {
-            let mut jac = [[0.0; 21]; 2];
-            for side in 0..2 {
-                let p = states[side].position;
-                for (j, &k) in lay.arm_dofs[side].iter().enumerate() {
-                    let col = self.sd.data.joint_jacobians.column(k);
-                    let lin = Vector3::new(col[0], col[1], col[2]);
-                    let ang = Vector3::new(col[3], col[4], col[5]);
-                    let vp = lin + ang.cross(&p);
-                    for r in 0..3 {
-                        jac[side][r * 7 + j] = vp[r];
+        let scenario_hands = self.scenario.hand_forces != [[0.0; 3]; 2];
+        if f.hand_loads_enabled || scenario_hands {
+            let states: [BodyState; 2] = std::array::from_fn(|side| {
+                frame_state(&self.sd, lay.hand_body[side], &lay.hand_placement[side])
+            });
+            let mut hand_wrench: [Wrench; 2] = std::array::from_fn(|side| {
+                Wrench::force_at(
+                    Vector3::from(self.scenario.hand_forces[side]),
+                    states[side].position,
+                )
+            });
+            if f.hand_loads_enabled {
+                let mut jac = [[0.0; 21]; 2];
+                for side in 0..2 {
+                    let p = states[side].position;
+                    for (j, &k) in lay.arm_dofs[side].iter().enumerate() {
+                        let col = self.sd.data.joint_jacobians.column(k);
+                        let lin = Vector3::new(col[0], col[1], col[2]);
+                        let ang = Vector3::new(col[3], col[4], col[5]);
+                        let vp = lin + ang.cross(&p);
+                        for r in 0..3 {
+                            jac[side][r * 7 + j] = vp[r];
+                        }
                     }
                 }
+                let inputs = [
+                    HandInput {
+                        body: states[0],
+                        arm: Some(ArmLimits::row_major(&jac[0], &lay.arm_effort[0])),
+                    },
+                    HandInput {
+                        body: states[1],
+                        arm: Some(ArmLimits::row_major(&jac[1], &lay.arm_effort[1])),
+                    },
+                ];
+                let walk = if self.stand {
+                    None
+                } else {
+                    Some(imu.orientation * Vector3::new(self.command[0], self.command[1], 0.0))
+                };
+                let wr = self.hands.step(dt, self.level, walk, &inputs)?;
+                for side in 0..2 {
+                    let w = wr[side].shifted_to(hand_wrench[side].point);
+                    hand_wrench[side].force += w.force;
+                    hand_wrench[side].torque += w.torque;
+                }
             }
-            let inputs = [
-                HandInput {
-                    body: states[0],
-                    arm: Some(ArmLimits::row_major(&jac[0], &lay.arm_effort[0])),
-                },
-                HandInput {
-                    body: states[1],
-                    arm: Some(ArmLimits::row_major(&jac[1], &lay.arm_effort[1])),
-                },
-            ];
-            let walk = if self.stand {
-                None
-            } else {
-                Some(imu.orientation * Vector3::new(self.command[0], self.command[1], 0.0))
-            };
-            let wr = self.hands.step(dt, self.level, walk, &inputs)?;
             for side in 0..2 {
-                let w = wr[side].shifted_to(hand_wrench[side].point);
-                hand_wrench[side].force += w.force;
-                hand_wrench[side].torque += w.torque;
-            }
-        }
-        for side in 0..2 {
-            let w = &hand_wrench[side];
-            self.hand_forces[side] = w.force;
-            if w.force.norm() > 0.0 || w.torque.norm() > 0.0 {
-                let _ =
-                    self.sd
-                        .set_external_wrench(lay.hand_body[side], w.force, w.torque, w.point);
+                let w = &hand_wrench[side];
+                self.hand_forces[side] = w.force;
+                if w.force.norm() > 0.0 || w.torque.norm() > 0.0 {
+                    let _ = self.sd.set_external_wrench(
+                        lay.hand_body[side],
+                        w.force,
+                        w.torque,
+                        w.point,
+                    );
+                }
             }
         }
         // Velocity pushes change the base twist (world Δ rotated into the base frame).
