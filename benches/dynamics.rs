@@ -173,6 +173,12 @@ fn bench(c: &mut Criterion) {
             mass_matrix_inverse(&model, &mut data).unwrap()
         })
     });
+    g.bench_function("minverse", |b| {
+        b.iter(|| {
+            let i = next();
+            mass_matrix_inverse_from_q(&model, &mut data, black_box(s.q[i].as_slice())).unwrap()
+        })
+    });
     g.finish();
 }
 

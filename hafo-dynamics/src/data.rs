@@ -51,7 +51,8 @@ pub struct Data {
     pub mass_matrix_factor: DMatrix<f64>,
     /// `[nv]` the inverse of D of the factor. Written by `ltdl_factor`.
     pub mass_matrix_factor_dinv: DVector<f64>,
-    /// `[nv × nv]` inverse of the mass matrix. Written by `mass_matrix_inverse`.
+    /// `[nv × nv]` inverse of the mass matrix, both triangles. Written by `mass_matrix_inverse` and
+    /// `mass_matrix_inverse_from_q`.
     pub mass_matrix_inverse: DMatrix<f64>,
     /// `[nv]` solution of the last `ltdl_solve` / scratch. Written by `ltdl_solve`.
     pub solve_buffer: DVector<f64>,
@@ -103,6 +104,13 @@ pub struct Data {
     pub(crate) inverse_scratch: DMatrix<f64>,
     /// Packed rows of the factor along each dof's chain to the root (ltdl_factor).
     pub(crate) factor_packed: Vec<f64>,
+    /// `[6 × nv]` bias forces of the unit-torque columns, six rows of nv (mass_matrix_inverse_from_q).
+    pub(crate) minv_force: Vec<f64>,
+    /// `[depth × 6 × nv]` accelerations of the unit-torque columns, one `6 × nv` block (six rows of nv)
+    /// per tree depth (mass_matrix_inverse_from_q).
+    pub(crate) minv_accel: Vec<f64>,
+    /// `[njoints]` `U D⁻¹` (first nv columns used) (mass_matrix_inverse_from_q).
+    pub(crate) minv_ud: Vec<Matrix6<f64>>,
 }
 
 impl Data {
@@ -110,6 +118,7 @@ impl Data {
     pub fn new(model: &Model) -> Self {
         let nj = model.njoints();
         let nv = model.nv;
+        let depth = model.supports.iter().map(Vec::len).max().unwrap_or(0);
         Self {
             parent_from_body: vec![SE3::identity(); nj],
             world_from_body: vec![SE3::identity(); nj],
@@ -145,6 +154,9 @@ impl Data {
             aba_uvec: DVector::zeros(nv),
             inverse_scratch: DMatrix::zeros(nv, nv),
             factor_packed: vec![0.0; model.dof_chain.len()],
+            minv_force: vec![0.0; 6 * nv],
+            minv_accel: vec![0.0; depth * 6 * nv],
+            minv_ud: vec![Matrix6::zeros(); nj],
         }
     }
 }

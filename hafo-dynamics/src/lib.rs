@@ -7,7 +7,8 @@
 //! * Algorithms, one per module, `algorithm(&model, &mut data, inputs...) -> Result<(), InputError>`,
 //!   results in `data`: [`forward_kinematics`] (+ velocities, accelerations), [`frames_forward_kinematics`],
 //!   [`rnea`], [`nonlinear_effects`], [`generalized_gravity`], [`crba`], [`aba`], [`ltdl_factor`] /
-//!   [`ltdl_solve`], [`frame_jacobian`], [`compute_joint_jacobians`], [`center_of_mass`],
+//!   [`ltdl_solve`] / [`mass_matrix_inverse`], [`mass_matrix_inverse_from_q`] (M⁻¹ straight from q),
+//!   [`frame_jacobian`], [`compute_joint_jacobians`], [`center_of_mass`],
 //!   [`jacobian_center_of_mass`], [`kinetic_energy`], [`potential_energy`]; configuration-space
 //!   operations [`integrate`], [`difference`], [`neutral`], [`random_configuration`], [`normalize`].
 //!
@@ -62,6 +63,7 @@ pub mod ids;
 pub mod jacobian;
 pub mod joint;
 mod joint_calc;
+pub mod minverse;
 pub mod model;
 pub mod rnea;
 pub mod sim;
@@ -92,6 +94,7 @@ pub use jacobian::{
     compute_joint_jacobians, frame_jacobian, get_frame_jacobian, get_joint_jacobian,
 };
 pub use joint::{Axis, JointDynamics, JointKind, JointLimits};
+pub use minverse::mass_matrix_inverse_from_q;
 pub use model::{Body, Frame, FrameKind, FrameOrBody, Joint, JointType, Model};
 pub use rnea::{generalized_gravity, nonlinear_effects, rnea, rnea_with_external_forces};
 pub use spatial::{Force, Inertia, Motion, SE3};

@@ -72,6 +72,7 @@ fn algorithms_do_not_allocate() {
     ltdl_solve(&model, &mut data, tau).unwrap();
     ltdl_solve_in_place(&model, &data, &mut b).unwrap();
     mass_matrix_inverse(&model, &mut data).unwrap();
+    mass_matrix_inverse_from_q(&model, &mut data, q).unwrap();
     aba(&model, &mut data, q, v, tau).unwrap();
     aba_with_external_forces(&model, &mut data, q, v, tau, &fext).unwrap();
     for rf in [

@@ -80,6 +80,24 @@ proptest! {
     }
 
     #[test]
+    fn minverse_from_q_is_the_inverse_of_crba(spec in arb_any_model(), seed in any::<u64>()) {
+        let model = spec.build();
+        let mut data = Data::new(&model);
+        let s = random_state(&model, seed);
+        let (q, nv) = (s.q.as_slice(), model.nv);
+        crba(&model, &mut data, q).unwrap();
+        let m = data.mass_matrix.clone();
+        let dense = m.clone().cholesky().unwrap().inverse();
+        mass_matrix_inverse_from_q(&model, &mut data, q).unwrap();
+        let inv = data.mass_matrix_inverse.clone();
+        let err = (&inv - &dense).amax() / dense.amax();
+        prop_assert!(err < 1e-9, "relative error {:e}", err);
+        prop_assert!((&inv - inv.transpose()).amax() <= 1e-14 * dense.amax());
+        let id = (&m * &inv - DMatrix::identity(nv, nv)).amax();
+        prop_assert!(id < 1e-8, "M · M⁻¹ - I = {:e}", id);
+    }
+
+    #[test]
     fn kinetic_energy_is_half_vmv(spec in arb_any_model(), seed in any::<u64>()) {
         let model = spec.build();
         let mut data = Data::new(&model);
