@@ -122,7 +122,14 @@ fn set_comb<const N: usize>(out: &mut [f64], base: &[f64], w: &[f64; N], x: [&[f
 /// The six rows of a `6 × nv` structure-of-arrays block, each restricted to columns `lo..hi`.
 #[inline(always)]
 fn rows6(buf: &[f64], nv: usize, lo: usize, hi: usize) -> [&[f64]; 6] {
-    std::array::from_fn(|c| &buf[c * nv + lo..c * nv + hi])
+    [
+        &buf[lo..hi],
+        &buf[nv + lo..nv + hi],
+        &buf[2 * nv + lo..2 * nv + hi],
+        &buf[3 * nv + lo..3 * nv + hi],
+        &buf[4 * nv + lo..4 * nv + hi],
+        &buf[5 * nv + lo..5 * nv + hi],
+    ]
 }
 
 /// The six rows of a `6 × nv` structure-of-arrays block, mutable, each restricted to columns `lo..hi`.
@@ -134,7 +141,14 @@ fn rows6_mut(buf: &mut [f64], nv: usize, lo: usize, hi: usize) -> [&mut [f64]; 6
     let (r3, rest) = rest.split_at_mut(nv);
     let (r4, rest) = rest.split_at_mut(nv);
     let r5 = &mut rest[..nv];
-    [r0, r1, r2, r3, r4, r5].map(|r| &mut r[lo..hi])
+    [
+        &mut r0[lo..hi],
+        &mut r1[lo..hi],
+        &mut r2[lo..hi],
+        &mut r3[lo..hi],
+        &mut r4[lo..hi],
+        &mut r5[lo..hi],
+    ]
 }
 
 /// `p[r][c] += a[r][c] - x[r] y[c]` on 6 × 6 matrices.
@@ -208,18 +222,7 @@ fn backward_scalar(model: &Model, data: &mut Data, i: usize) -> Result<(), Input
     f3[0] = ud[3];
     f4[0] = ud[4];
     f5[0] = ud[5];
-    for k in 1..n {
-        let x = (w[0] * f0[k] + w[1] * f1[k])
-            + (w[2] * f2[k] + w[3] * f3[k])
-            + (w[4] * f4[k] + w[5] * f5[k]);
-        row[k] = x;
-        f0[k] += u[0] * x;
-        f1[k] += u[1] * x;
-        f2[k] += u[2] * x;
-        f3[k] += u[3] * x;
-        f4[k] += u[4] * x;
-        f5[k] += u[5] * x;
-    }
+    partial_row_and_bias(row, f0, f1, f2, f3, f4, f5, &w, &u);
     let ia = data.articulated_inertia[i];
     add_rank1_update(&mut data.articulated_inertia[p], &ia, &ud, &u);
     Ok(())
@@ -269,19 +272,85 @@ fn forward_scalar(model: &Model, data: &mut Data, i: usize) {
     let [p0, p1, p2, p3, p4, p5] = rows6(&before[(level - 1) * block..], nv, iv, nv);
     let (p0, p1, p2, p3, p4, p5) = (&p0[..n], &p1[..n], &p2[..n], &p3[..n], &p4[..n], &p5[..n]);
     // M⁻¹[i, k] = partial[i, k] - (U D⁻¹)ᵀ A_parent[:, k].
-    let mk = |row: &[f64], k: usize| {
-        row[k]
-            + ((w[0] * p0[k] + w[1] * p1[k]) + (w[2] * p2[k] + w[3] * p3[k]))
-            + (w[4] * p4[k] + w[5] * p5[k])
-    };
+    macro_rules! mk {
+        ($k:expr) => {{
+            let k = $k;
+            row[k]
+                + ((w[0] * p0[k] + w[1] * p1[k]) + (w[2] * p2[k] + w[3] * p3[k]))
+                + (w[4] * p4[k] + w[5] * p5[k])
+        }};
+    }
     if !has_children {
         for k in 0..n {
-            row[k] = mk(row, k);
+            row[k] = mk!(k);
         }
         return;
     }
-    row[0] = mk(row, 0);
+    row[0] = mk!(0);
     let [a0, a1, a2, a3, a4, a5] = rows6_mut(&mut here[..block], nv, iv, nv);
+    row_and_accel(row, a0, a1, a2, a3, a4, a5, p0, p1, p2, p3, p4, p5, &w, &s);
+}
+
+/// Pass 2 sweep of a one-dof joint over its descendants' columns `1..` (separate arguments, so the
+/// compiler knows the rows do not overlap): `row = w · F`, then `F += u row`.
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn partial_row_and_bias(
+    row: &mut [f64],
+    f0: &mut [f64],
+    f1: &mut [f64],
+    f2: &mut [f64],
+    f3: &mut [f64],
+    f4: &mut [f64],
+    f5: &mut [f64],
+    w: &[f64; 6],
+    u: &[f64; 6],
+) {
+    let n = row.len();
+    let (f0, f1, f2, f3, f4, f5) = (
+        &mut f0[..n],
+        &mut f1[..n],
+        &mut f2[..n],
+        &mut f3[..n],
+        &mut f4[..n],
+        &mut f5[..n],
+    );
+    for k in 1..n {
+        let x = (w[0] * f0[k] + w[1] * f1[k])
+            + (w[2] * f2[k] + w[3] * f3[k])
+            + (w[4] * f4[k] + w[5] * f5[k]);
+        row[k] = x;
+        f0[k] += u[0] * x;
+        f1[k] += u[1] * x;
+        f2[k] += u[2] * x;
+        f3[k] += u[3] * x;
+        f4[k] += u[4] * x;
+        f5[k] += u[5] * x;
+    }
+}
+
+/// Pass 3 sweep of a one-dof joint with children over columns `1..`: `row += w · A_parent`, then
+/// `A = A_parent + s row`.
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn row_and_accel(
+    row: &mut [f64],
+    a0: &mut [f64],
+    a1: &mut [f64],
+    a2: &mut [f64],
+    a3: &mut [f64],
+    a4: &mut [f64],
+    a5: &mut [f64],
+    p0: &[f64],
+    p1: &[f64],
+    p2: &[f64],
+    p3: &[f64],
+    p4: &[f64],
+    p5: &[f64],
+    w: &[f64; 6],
+    s: &[f64; 6],
+) {
+    let n = row.len();
     let (a0, a1, a2, a3, a4, a5) = (
         &mut a0[..n],
         &mut a1[..n],
@@ -290,8 +359,11 @@ fn forward_scalar(model: &Model, data: &mut Data, i: usize) {
         &mut a4[..n],
         &mut a5[..n],
     );
+    let (p0, p1, p2, p3, p4, p5) = (&p0[..n], &p1[..n], &p2[..n], &p3[..n], &p4[..n], &p5[..n]);
     for k in 1..n {
-        let m = mk(row, k);
+        let m = row[k]
+            + ((w[0] * p0[k] + w[1] * p1[k]) + (w[2] * p2[k] + w[3] * p3[k]))
+            + (w[4] * p4[k] + w[5] * p5[k]);
         row[k] = m;
         a0[k] = p0[k] + s[0] * m;
         a1[k] = p1[k] + s[1] * m;

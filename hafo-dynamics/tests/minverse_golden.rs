@@ -53,7 +53,10 @@ fn check(model: &Model, file: &str) {
             err < 1e-10,
             "{file} sample {s}: vs crba + factor + inverse, relative {err:e}"
         );
-        assert_eq!(inv, inv.transpose(), "both triangles written");
+        // Both triangles written (exactly mirrored on the direct path; the fallback's column solves of a
+        // non-depth-first model such as the H1-2 agree to rounding).
+        let asym = (&inv - inv.transpose()).amax() / inv.amax();
+        assert!(asym < 1e-12, "{file} sample {s}: asymmetry {asym:e}");
     }
 }
 
