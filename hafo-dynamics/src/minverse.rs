@@ -52,6 +52,37 @@ pub fn mass_matrix_inverse_from_q(
         ltdl_factor(model, data)?;
         return mass_matrix_inverse(model, data);
     }
+    #[cfg(target_arch = "x86_64")]
+    if has_avx2_fma() {
+        // SAFETY: the CPU supports AVX2 and FMA (checked just above).
+        return unsafe { by_articulated_bodies_avx2(model, data, q) };
+    }
+    by_articulated_bodies(model, data, q)
+}
+
+/// Whether the CPU has AVX2 and FMA (checked once).
+#[cfg(target_arch = "x86_64")]
+fn has_avx2_fma() -> bool {
+    static FLAG: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *FLAG.get_or_init(|| {
+        std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")
+    })
+}
+
+/// [`by_articulated_bodies`] compiled for AVX2 + FMA (4-lane column sweeps).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn by_articulated_bodies_avx2(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+) -> Result<(), InputError> {
+    by_articulated_bodies(model, data, q)
+}
+
+/// The three passes (q already checked, subtrees contiguous).
+#[inline(always)]
+fn by_articulated_bodies(model: &Model, data: &mut Data, q: &[f64]) -> Result<(), InputError> {
     let nj = model.njoints();
     let nv = model.nv;
     // Pass 1 (root to leaves): placements, world motion subspaces, world rigid inertias.
@@ -82,9 +113,11 @@ pub fn mass_matrix_inverse_from_q(
     }
     // Mirror the rows written (columns k ≥ i of row i) into the other triangle.
     let inv = data.mass_matrix_inverse.as_mut_slice();
-    for i in 0..nv {
-        for k in i + 1..nv {
-            inv[k * nv + i] = inv[i * nv + k];
+    for k in 1..nv {
+        // Row k, columns 0..k, from column k of the rows above (a strided read, no bounds checks).
+        let (above, rest) = inv.split_at_mut(k * nv);
+        for (x, y) in rest[..k].iter_mut().zip(above[k..].iter().step_by(nv)) {
+            *x = *y;
         }
     }
     Ok(())
@@ -223,8 +256,8 @@ fn backward_scalar(model: &Model, data: &mut Data, i: usize) -> Result<(), Input
     f4[0] = ud[4];
     f5[0] = ud[5];
     partial_row_and_bias(row, f0, f1, f2, f3, f4, f5, &w, &u);
-    let ia = data.articulated_inertia[i];
-    add_rank1_update(&mut data.articulated_inertia[p], &ia, &ud, &u);
+    let (lo, hi) = data.articulated_inertia.split_at_mut(i);
+    add_rank1_update(&mut lo[p], &hi[0], &ud, &u);
     Ok(())
 }
 
@@ -294,7 +327,7 @@ fn forward_scalar(model: &Model, data: &mut Data, i: usize) {
 /// Pass 2 sweep of a one-dof joint over its descendants' columns `1..` (separate arguments, so the
 /// compiler knows the rows do not overlap): `row = w · F`, then `F += u row`.
 #[allow(clippy::too_many_arguments)]
-#[inline(never)]
+#[inline(always)]
 fn partial_row_and_bias(
     row: &mut [f64],
     f0: &mut [f64],
@@ -332,7 +365,7 @@ fn partial_row_and_bias(
 /// Pass 3 sweep of a one-dof joint with children over columns `1..`: `row += w · A_parent`, then
 /// `A = A_parent + s row`.
 #[allow(clippy::too_many_arguments)]
-#[inline(never)]
+#[inline(always)]
 fn row_and_accel(
     row: &mut [f64],
     a0: &mut [f64],
@@ -412,7 +445,6 @@ fn backward_node<const N: usize>(
     };
     // W = S D⁻¹: the descendant part of the partial rows is -Wᵀ F.
     let w: SMatrix<f64, 6, N> = s * dinv;
-    let ud: SMatrix<f64, 6, N> = u * dinv;
     let f = data.minv_force.as_slice();
     let inv = data.mass_matrix_inverse.as_mut_slice();
     for m in 0..N {
@@ -426,8 +458,9 @@ fn backward_node<const N: usize>(
         add_comb::<6>(desc, &wm, rows6(f, nv, mid, hi));
         row[hi..].fill(0.0);
     }
-    data.minv_ud[i].fixed_view_mut::<6, N>(0, 0).copy_from(&ud);
     if p != 0 {
+        let ud: SMatrix<f64, 6, N> = u * dinv;
+        data.minv_ud[i].fixed_view_mut::<6, N>(0, 0).copy_from(&ud);
         // F[:, subtree] += U · partial rows (F is zero on the own columns so far).
         let inv = data.mass_matrix_inverse.as_slice();
         let f = data.minv_force.as_mut_slice();
@@ -684,6 +717,22 @@ mod tests {
         .unwrap();
         let model = b.build().unwrap();
         check(&model);
+    }
+
+    #[test]
+    fn portable_path_matches_the_dispatched_one() {
+        // The dispatcher picks the AVX2 + FMA build where the CPU has it; the portable one must agree.
+        for ff in [true, false] {
+            let model = humanoid(ff, true);
+            let q = config(&model, 0.7);
+            let mut a = Data::new(&model);
+            let mut b = Data::new(&model);
+            mass_matrix_inverse_from_q(&model, &mut a, &q).unwrap();
+            by_articulated_bodies(&model, &mut b, &q).unwrap();
+            let scale = a.mass_matrix_inverse.amax();
+            let err = (&a.mass_matrix_inverse - &b.mass_matrix_inverse).amax() / scale;
+            assert!(err < 1e-12, "relative {err:e}");
+        }
     }
 
     #[test]
