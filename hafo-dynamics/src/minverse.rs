@@ -33,7 +33,7 @@ use nalgebra::{Cholesky, Matrix6, SMatrix, U6};
 /// write `data.mass_matrix` nor its factor.
 ///
 /// Prefer it over [`crba`] + [`ltdl_factor`] + [`mass_matrix_inverse`] when only `M⁻¹` is needed: on the G1
-/// free flyer (nv 35) it takes about half the time of that sequence. When M itself or its factor is also
+/// free flyer (nv 35) it takes about 30 % less time than that sequence. When M itself or its factor is also
 /// needed (solves), the three-step sequence gives all of them. Models whose subtrees are not contiguous in
 /// dof order (joints not in depth-first order) fall back to that sequence (and then also write
 /// `data.mass_matrix` and its factor).
