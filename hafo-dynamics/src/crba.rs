@@ -7,21 +7,17 @@ use crate::joint_calc::{free_flyer_world_column, world_axis_motion};
 use crate::model::{JointType, Model};
 use crate::spatial::{Motion, OriginInertia};
 
-/// Placements, world inertias and world motion subspaces of every joint (shared with ABA).
+/// Placements, world inertias and world motion subspaces of every joint.
 ///
 /// Writes `data.parent_from_body`, `data.world_from_body`, `data.joint_jacobians` and the world
 /// inertias (scratch).
-pub(crate) fn world_positions_pass(
-    model: &Model,
-    data: &mut Data,
-    q: &[f64],
-) -> Result<(), InputError> {
+fn world_positions_pass(model: &Model, data: &mut Data, q: &[f64]) -> Result<(), InputError> {
     for i in 1..model.njoints() {
         placement_step(model, data, i, q)?;
         let j = &model.joints[i];
-        let omi = data.world_from_body[i];
-        data.world_inertia[i] = OriginInertia::from_inertia(&model.bodies[i].inertia, &omi);
-        write_world_subspace(&j.jtype, &omi, j.idx_v, &mut data.joint_jacobians);
+        let omi = &data.world_from_body[i];
+        data.world_inertia[i] = OriginInertia::from_inertia(&model.bodies[i].inertia, omi);
+        write_world_subspace(&j.jtype, omi, j.idx_v, &mut data.joint_jacobians);
     }
     Ok(())
 }
@@ -73,31 +69,59 @@ pub(crate) fn column(jac: &nalgebra::Matrix6xX<f64>, k: usize) -> Motion {
 /// `data.parent_from_body`, `data.world_from_body` and `data.joint_jacobians`.
 pub fn crba(model: &Model, data: &mut Data, q: &[f64]) -> Result<(), InputError> {
     check_vec("q", q, model.nq)?;
-    world_positions_pass(model, data, q)?;
     let nv = model.nv;
+    check_buffer("data.mass_matrix", data.mass_matrix.len(), nv * nv)?;
+    check_buffer("data.joint_jacobians", data.joint_jacobians.len(), 6 * nv)?;
+    world_positions_pass(model, data, q)?;
     let m = data.mass_matrix.as_mut_slice();
-    let jac = data.joint_jacobians.as_slice();
+    let (cols, _) = data.joint_jacobians.as_slice().as_chunks::<6>();
+    // A free-flyer root (dofs 0..6) is an ancestor of every other dof: its six rows of each column
+    // come from two rotations instead of six dot products (below).
+    let ff_root = model.njoints() > 1
+        && model.joints[1].jtype == JointType::FreeFlyer
+        && model.joints[1].idx_v == 0;
+    let root = data.world_from_body.get(1).copied().unwrap_or_default();
     for i in (1..model.njoints()).rev() {
         let j = &model.joints[i];
-        let yc = data.world_inertia[i];
+        let yc = &data.world_inertia[i];
         // Column k of M: F = Ic S_k, then M[r, k] = S_rᵀ F for every dof r on the path to the root.
         for k in j.idx_v..j.idx_v + j.nv {
             let f = yc.mul_motion(&column(&data.joint_jacobians, k));
-            let fv = [
+            let fp = Pair6::new(&[
                 f.linear.x,
                 f.linear.y,
                 f.linear.z,
                 f.angular.x,
                 f.angular.y,
                 f.angular.z,
-            ];
-            let chain = &model.dof_chain[model.dof_chain_start[k]..model.dof_chain_start[k + 1]];
+            ]);
+            let mut chain =
+                &model.dof_chain[model.dof_chain_start[k]..model.dof_chain_start[k + 1]];
+            let col_k = k * nv;
+            if ff_root && chain.len() > 6 && chain[chain.len() - 6] == 5 {
+                // k descends from the root: the last six chain entries are its dofs 5, 4, ..., 0.
+                // With the root's world subspace [R 0; [p]×R R]: rows 0..3 are Rᵀ f, rows 3..6 are
+                // Rᵀ (n - p × f).
+                chain = &chain[..chain.len() - 6];
+                let lin = root.rotation.tr_mul(&f.linear);
+                let ang = root
+                    .rotation
+                    .tr_mul(&(f.angular - root.translation.cross(&f.linear)));
+                let rows = [lin.x, lin.y, lin.z, ang.x, ang.y, ang.z];
+                m[col_k..col_k + 6].copy_from_slice(&rows);
+                for (r, val) in rows.into_iter().enumerate() {
+                    // SAFETY: r < 6 <= k < nv and `m` has nv² entries (checked on entry).
+                    unsafe { *m.get_unchecked_mut(k + r * nv) = val };
+                }
+            }
             for &r in chain {
-                let s = &jac[6 * r..6 * r + 6];
-                let val = (s[0] * fv[0] + s[1] * fv[1] + s[2] * fv[2])
-                    + (s[3] * fv[3] + s[4] * fv[4] + s[5] * fv[5]);
-                m[r + k * nv] = val;
-                m[k + r * nv] = val;
+                // SAFETY: chain entries are dofs (< nv, a Model invariant), k < nv, and the
+                // lengths of `cols` (nv) and `m` (nv²) were checked on entry.
+                unsafe {
+                    let val = fp.dot(cols.get_unchecked(r));
+                    *m.get_unchecked_mut(r + col_k) = val;
+                    *m.get_unchecked_mut(k + r * nv) = val;
+                }
             }
         }
         // Accumulate the composite inertia into the parent.
@@ -112,4 +136,180 @@ pub fn crba(model: &Model, data: &mut Data, q: &[f64]) -> Result<(), InputError>
         m[k + k * nv] += model.armature[k];
     }
     Ok(())
+}
+
+/// A `Data` buffer of the wrong size (a field replaced by the caller) is an error, not a panic.
+fn check_buffer(what: &'static str, got: usize, expected: usize) -> Result<(), InputError> {
+    if got == expected {
+        Ok(())
+    } else {
+        Err(InputError::WrongLength {
+            what,
+            got,
+            expected,
+        })
+    }
+}
+
+/// A 6-vector held as three lane pairs for dot products with SSE2 (baseline on x86-64).
+#[derive(Clone, Copy)]
+struct Pair6 {
+    #[cfg(target_arch = "x86_64")]
+    p: [core::arch::x86_64::__m128d; 3],
+    #[cfg(not(target_arch = "x86_64"))]
+    p: [f64; 6],
+}
+
+impl Pair6 {
+    #[inline(always)]
+    fn new(f: &[f64; 6]) -> Self {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use core::arch::x86_64::_mm_set_pd;
+            // SAFETY: SSE2 is part of the x86-64 baseline.
+            unsafe {
+                Self {
+                    p: [
+                        _mm_set_pd(f[1], f[0]),
+                        _mm_set_pd(f[3], f[2]),
+                        _mm_set_pd(f[5], f[4]),
+                    ],
+                }
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            Self { p: *f }
+        }
+    }
+
+    /// `(s0 f0 + s2 f2 + s4 f4) + (s1 f1 + s3 f3 + s5 f5)`.
+    #[inline(always)]
+    fn dot(&self, s: &[f64; 6]) -> f64 {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use core::arch::x86_64::*;
+            // SAFETY: SSE2 is part of the x86-64 baseline; `s` is six contiguous f64 (unaligned
+            // loads).
+            unsafe {
+                let s01 = _mm_loadu_pd(s.as_ptr());
+                let s23 = _mm_loadu_pd(s.as_ptr().add(2));
+                let s45 = _mm_loadu_pd(s.as_ptr().add(4));
+                let acc = _mm_add_pd(
+                    _mm_add_pd(_mm_mul_pd(s01, self.p[0]), _mm_mul_pd(s23, self.p[1])),
+                    _mm_mul_pd(s45, self.p[2]),
+                );
+                _mm_cvtsd_f64(acc) + _mm_cvtsd_f64(_mm_unpackhi_pd(acc, acc))
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let f = &self.p;
+            (s[0] * f[0] + s[2] * f[2] + s[4] * f[4]) + (s[1] * f[1] + s[3] * f[3] + s[5] * f[5])
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{BodyId, Inertia, JointDynamics, JointKind, JointLimits, ModelBuilder, SE3};
+    use nalgebra::{DVector, Vector3};
+
+    /// A free-flyer tree, plus a second tree on the world (a revolute pendulum) that does not
+    /// descend from the free flyer.
+    fn two_roots() -> Model {
+        let mut b = ModelBuilder::new("two roots");
+        let body = |m: f64| Inertia::solid_box(m, Vector3::new(0.1, 0.2, 0.15));
+        let dynamics = JointDynamics::new(0.0, 0.0, 0.02);
+        let base = b
+            .add_joint(
+                BodyId(0),
+                "root",
+                JointKind::FreeFlyer,
+                SE3::identity(),
+                JointLimits::unlimited(),
+                JointDynamics::default(),
+                "base",
+                body(5.0),
+            )
+            .unwrap();
+        let mut parent = base;
+        for (k, axis) in [Vector3::x(), Vector3::y(), Vector3::new(0.6, 0.0, 0.8)]
+            .into_iter()
+            .enumerate()
+        {
+            parent = b
+                .add_joint(
+                    parent,
+                    &format!("j{k}"),
+                    JointKind::Revolute { axis },
+                    SE3::from_rpy_xyz([0.1 * k as f64, -0.2, 0.3], [0.05, 0.1, -0.2]),
+                    JointLimits::unlimited(),
+                    dynamics,
+                    &format!("b{k}"),
+                    body(1.0 + k as f64),
+                )
+                .unwrap();
+        }
+        b.add_joint(
+            BodyId(0),
+            "pendulum",
+            JointKind::Revolute { axis: Vector3::z() },
+            SE3::from_rpy_xyz([0.0, 0.4, 0.0], [1.0, 0.0, 0.5]),
+            JointLimits::unlimited(),
+            dynamics,
+            "bob",
+            body(0.5),
+        )
+        .unwrap();
+        b.build().unwrap()
+    }
+
+    #[test]
+    fn mass_matrix_columns_are_rnea_of_unit_accelerations() {
+        let mut model = two_roots();
+        model.set_gravity(Vector3::zeros()).unwrap();
+        let mut data = Data::new(&model);
+        let mut q = crate::configuration::neutral(&model);
+        q[0] = 0.3;
+        q[3] = 0.2;
+        crate::configuration::normalize(&model, q.as_mut_slice()).unwrap();
+        for (k, x) in q.iter_mut().enumerate().skip(7) {
+            *x = 0.4 * k as f64 - 2.0;
+        }
+        crba(&model, &mut data, q.as_slice()).unwrap();
+        let m = data.mass_matrix.clone();
+        let nv = model.nv;
+        let v = DVector::zeros(nv);
+        for k in 0..nv {
+            let mut a = DVector::zeros(nv);
+            a[k] = 1.0;
+            crate::rnea(&model, &mut data, q.as_slice(), v.as_slice(), a.as_slice()).unwrap();
+            for r in 0..nv {
+                // (rnea includes the rotor inertias, armature · a.)
+                let expected = data.tau[r];
+                assert!(
+                    (m[(r, k)] - expected).abs() < 1e-12,
+                    "M[{r}, {k}] = {} vs {expected}",
+                    m[(r, k)]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn wrong_data_buffers_are_errors() {
+        let model = two_roots();
+        let mut data = Data::new(&model);
+        let q = crate::configuration::neutral(&model);
+        data.mass_matrix = nalgebra::DMatrix::zeros(2, 2);
+        assert!(matches!(
+            crba(&model, &mut data, q.as_slice()),
+            Err(InputError::WrongLength {
+                what: "data.mass_matrix",
+                ..
+            })
+        ));
+    }
 }
