@@ -261,18 +261,7 @@ mod tests {
             )
             .unwrap()
         };
-        let base = b
-            .add_joint(
-                BodyId(0),
-                "root",
-                JointKind::FreeFlyer,
-                SE3::identity(),
-                JointLimits::unlimited(),
-                JointDynamics::default(),
-                "base",
-                body(5.0),
-            )
-            .unwrap();
+        let base = b.add_free_flyer_root("base", body(5.0));
         if depth_first {
             let a1 = add(&mut b, base, 1, Vector3::x());
             add(&mut b, a1, 2, Vector3::y());

@@ -222,18 +222,7 @@ mod tests {
         let mut b = ModelBuilder::new("two roots");
         let body = |m: f64| Inertia::solid_box(m, Vector3::new(0.1, 0.2, 0.15));
         let dynamics = JointDynamics::new(0.0, 0.0, 0.02);
-        let base = b
-            .add_joint(
-                BodyId(0),
-                "root",
-                JointKind::FreeFlyer,
-                SE3::identity(),
-                JointLimits::unlimited(),
-                JointDynamics::default(),
-                "base",
-                body(5.0),
-            )
-            .unwrap();
+        let base = b.add_free_flyer_root("base", body(5.0));
         let mut parent = base;
         for (k, axis) in [Vector3::x(), Vector3::y(), Vector3::new(0.6, 0.0, 0.8)]
             .into_iter()

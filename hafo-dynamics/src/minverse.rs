@@ -704,17 +704,7 @@ mod tests {
         assert!((data.mass_matrix_inverse[(0, 0)] - expected).abs() < 1e-14);
 
         let mut b = ModelBuilder::new("free");
-        b.add_joint(
-            BodyId(0),
-            "root",
-            JointKind::FreeFlyer,
-            SE3::identity(),
-            JointLimits::unlimited(),
-            JointDynamics::default(),
-            "body",
-            Inertia::solid_box(3.0, Vector3::new(0.3, 0.2, 0.1)),
-        )
-        .unwrap();
+        b.add_free_flyer_root("body", Inertia::solid_box(3.0, Vector3::new(0.3, 0.2, 0.1)));
         let model = b.build().unwrap();
         check(&model);
     }
