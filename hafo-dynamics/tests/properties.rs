@@ -77,16 +77,7 @@ proptest! {
         mass_matrix_inverse(&model, &mut data).unwrap();
         let id = &m * &data.mass_matrix_inverse;
         prop_assert!((id - DMatrix::identity(nv, nv)).amax() < 1e-8);
-    }
-
-    #[test]
-    fn minverse_from_q_is_the_inverse_of_crba(spec in arb_any_model(), seed in any::<u64>()) {
-        let model = spec.build();
-        let mut data = Data::new(&model);
-        let s = random_state(&model, seed);
-        let (q, nv) = (s.q.as_slice(), model.nv);
-        crba(&model, &mut data, q).unwrap();
-        let m = data.mass_matrix.clone();
+        // M⁻¹ straight from q (articulated bodies on unit torques) is the dense inverse of M.
         let dense = m.clone().cholesky().unwrap().inverse();
         mass_matrix_inverse_from_q(&model, &mut data, q).unwrap();
         let inv = data.mass_matrix_inverse.clone();
