@@ -54,6 +54,7 @@
 
 mod air_time;
 mod config;
+mod curriculum;
 mod error;
 mod inputs;
 mod model;
@@ -62,6 +63,7 @@ pub mod terms;
 
 pub use air_time::AirTimeTracker;
 pub use config::{RewardConfig, StandStillJoints, TermConfig, TermParams};
+pub use curriculum::{PenaltyCurriculum, PenaltyCurriculumConfig};
 pub use error::RewardError;
 pub use inputs::{RewardInputs, RewardSnapshot};
 pub use model::{EpisodeSums, RewardModel, RewardOutput};

@@ -68,7 +68,36 @@ impl RewardModel {
         inputs: &RewardInputs,
         out: &mut RewardOutput,
     ) -> Result<(), RewardError> {
+        self.evaluate_scaled_into(inputs, None, out)
+    }
+
+    /// [`RewardModel::evaluate_into`] with a per-term factor on the weights (a penalty curriculum's
+    /// [`PenaltyCurriculum::multipliers`](crate::PenaltyCurriculum::multipliers)); `None` is all ones. A term
+    /// contributes `factor · weight · dt · value`; `scaled` in the output holds that product.
+    ///
+    /// # Errors
+    /// As [`RewardModel::evaluate_into`], and [`RewardError::InvalidInput`] for a negative or non-finite factor.
+    pub fn evaluate_scaled_into(
+        &self,
+        inputs: &RewardInputs,
+        factors: Option<&TermValues>,
+        out: &mut RewardOutput,
+    ) -> Result<(), RewardError> {
         inputs.validate()?;
+        if let Some(f) = factors {
+            if let Some((index, &value)) =
+                f.0.iter()
+                    .enumerate()
+                    .find(|(_, v)| !(v.is_finite() && **v >= 0.0))
+            {
+                return Err(RewardError::InvalidInput {
+                    field: "term_factors",
+                    index,
+                    value,
+                    reason: "factors must be finite and >= 0",
+                });
+            }
+        }
         let cfg = &self.config;
         // Spring indicator: active iff ‖F_spring‖ > ε.
         let spring_active = inputs.spring_force_norm > cfg.spring_zero_epsilon;
@@ -79,7 +108,8 @@ impl RewardModel {
             let tc = cfg.term(term);
             let (expr, scaled) = if tc.gate.is_open(spring_active) {
                 let e = expression(term, inputs, &cfg.params);
-                let s = tc.weight * inputs.dt * e;
+                let factor = factors.map_or(1.0, |f| f[term]);
+                let s = factor * tc.weight * inputs.dt * e;
                 if !e.is_finite() {
                     return Err(RewardError::NonFiniteTerm { term, value: e });
                 }
@@ -295,6 +325,51 @@ mod tests {
         close(out.lower, 0.02 * (10.0 - 100.0));
         close(out.upper, 0.02 * (4.0 + 1.0 - 100.0));
         close(out.total(RewardGroup::Both), out.lower + out.upper);
+    }
+
+    #[test]
+    fn factors_scale_single_terms_and_bad_factors_are_errors() {
+        let mut s = RewardSnapshot::standing(3, 2);
+        s.lower_actions[0] = 1.0; // lower action rate 1 → −0.2 · 0.02
+        let m = model();
+        let plain = m.evaluate(&s.as_inputs()).unwrap();
+        let mut f = TermValues([1.0; crate::term::NUM_TERMS]);
+        f[RewardTerm::LowerActionRate] = 0.25;
+        let mut out = RewardOutput::default();
+        m.evaluate_scaled_into(&s.as_inputs(), Some(&f), &mut out)
+            .unwrap();
+        close(
+            out.scaled[RewardTerm::LowerActionRate],
+            0.25 * plain.scaled[RewardTerm::LowerActionRate],
+        );
+        close(
+            out.scaled[RewardTerm::TrackLinVelX],
+            plain.scaled[RewardTerm::TrackLinVelX],
+        );
+        close(
+            out.lower,
+            plain.lower - 0.75 * plain.scaled[RewardTerm::LowerActionRate],
+        );
+        // All-ones factors are the plain evaluation.
+        m.evaluate_scaled_into(
+            &s.as_inputs(),
+            Some(&TermValues([1.0; crate::term::NUM_TERMS])),
+            &mut out,
+        )
+        .unwrap();
+        assert_eq!(out, plain);
+        f[RewardTerm::Orientation] = f64::NAN;
+        assert!(matches!(
+            m.evaluate_scaled_into(&s.as_inputs(), Some(&f), &mut out),
+            Err(RewardError::InvalidInput {
+                field: "term_factors",
+                ..
+            })
+        ));
+        f[RewardTerm::Orientation] = -1.0;
+        assert!(m
+            .evaluate_scaled_into(&s.as_inputs(), Some(&f), &mut out)
+            .is_err());
     }
 
     #[test]
