@@ -4,9 +4,10 @@
 //! Every protocol runs one episode per environment, all in parallel, with the training force models off
 //! (only the protocol's [`Scenario`] forces act), no domain randomisation, and never-standing random
 //! velocity commands `vx, vy, yaw rate ~ U(−r, r)` with r = 0.5 (the paper's evaluation ranges), held for
-//! the episode. Metrics are averaged over the policy steps after `settle_s` (by default the 2 s
-//! progressive-imitation ramp, after which the controller's arm target is the motion itself) and up to the
-//! end of the episode or the fall, then over episodes as mean ± standard deviation.
+//! the episode (small planar commands zeroed as in training). The arms follow the full reference from the
+//! first step (α = 1) and never hold a static pose. Metrics are averaged over the policy steps after `settle_s`
+//! (by default 2 s, while the robot settles from its reset) and up to the end of the episode or the fall, then
+//! over episodes as mean ± standard deviation.
 //!
 //! * **Table 1** ([`hand_loads`]): a constant force of magnitude F on each rubber hand (F = 10, 30, 50 N),
 //!   straight down or in a random lower-hemisphere direction per episode: upper-body tracking error
@@ -182,6 +183,9 @@ pub struct EvalConfig {
     pub settle_s: f64,
     /// Command range r: vx, vy, yaw rate ~ U(−r, r).
     pub command_range: f64,
+    /// Progressive-imitation level α the arm reference is blended with (1: the full reference, as the paper
+    /// evaluates; lower values show how a policy trained to a lower α fares).
+    pub alpha: f64,
     /// Seed of the environments and of the protocol's draws.
     pub seed: u64,
     /// Physics threads (0 = rayon's default).
@@ -197,6 +201,7 @@ impl Default for EvalConfig {
             num_envs: 16,
             seconds: 10.0,
             settle_s: 2.0,
+            alpha: 1.0,
             command_range: 0.5,
             seed: 1,
             threads: 0,
@@ -224,6 +229,9 @@ impl EvalConfig {
                 "must be finite, >= 0 and below eval.seconds",
             ));
         }
+        if !(0.0..=1.0).contains(&self.alpha) {
+            return Err(bad("eval.alpha", self.alpha, "must be in [0, 1]"));
+        }
         if !(self.command_range.is_finite() && self.command_range >= 0.0) {
             return Err(bad(
                 "eval.command_range",
@@ -235,7 +243,7 @@ impl EvalConfig {
     }
 
     /// The environment configuration a protocol runs: training forces off, no randomisation, episodes
-    /// longer than the evaluation (no time-out inside it), `n` environments.
+    /// longer than the evaluation (no time-out inside it), α = 1 and no static arm poses, `n` environments.
     #[must_use]
     pub fn env_config(&self, n: usize) -> HafoEnvConfig {
         let mut cfg = self.env.clone();
@@ -246,6 +254,10 @@ impl EvalConfig {
         cfg.random_initial_episode_length = false;
         cfg.forces = crate::env::ForceSetup::disabled();
         cfg.randomization.enabled = false;
+        // The full arm reference from the first step, and a moving one in every episode.
+        cfg.imitation = crate::env::ImitationConfig::full();
+        cfg.imitation.curriculum.initial_level = self.alpha;
+        cfg.reference.static_probability = 0.0;
         cfg
     }
 }
@@ -460,18 +472,25 @@ pub fn run_episodes(
         .collect())
 }
 
-/// Random commands (vx, vy, yaw rate) ~ U(−r, r)³, one per environment, seeded.
+/// Random commands (vx, vy, yaw rate) ~ U(−r, r)³, one per environment, seeded; planar commands below the
+/// training threshold are zeroed as in training (the policy never saw them).
 fn commands(cfg: &EvalConfig, n: usize, stream: u64) -> Vec<[f64; 3]> {
     let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed ^ stream);
     let r = cfg.command_range;
+    let small = cfg.env.commands.small_command_threshold;
     (0..n)
         .map(|_| {
             if r > 0.0 {
-                [
+                let c = [
                     rng.random_range(-r..=r),
                     rng.random_range(-r..=r),
                     rng.random_range(-r..=r),
-                ]
+                ];
+                if c[0].hypot(c[1]) < small {
+                    [0.0, 0.0, c[2]]
+                } else {
+                    c
+                }
             } else {
                 [0.0; 3]
             }

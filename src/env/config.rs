@@ -6,7 +6,7 @@ use hafo_forces::{
     ActivationConfig, CurriculumConfig, HandLoadConfig, SpringDamperConfig, SuspensionRanges,
     VelocityPushConfig,
 };
-use hafo_rewards::RewardConfig;
+use hafo_rewards::{PenaltyCurriculumConfig, RewardConfig};
 use serde::{Deserialize, Serialize};
 
 use crate::error::HafoError;
@@ -57,9 +57,41 @@ pub struct HafoEnvConfig {
     pub randomization: RandomizationConfig,
     /// Observation scales.
     pub obs_scales: ObsScales,
-    /// Reward weights (hafo-rewards' defaults are the paper's Table B.2).
+    /// Reward weights (hafo-rewards' defaults are the paper's Table B.2), with the spring-gate threshold
+    /// `rewards.spring_zero_epsilon` set to [`SPRING_ON_THRESHOLD_N`].
     pub rewards: RewardConfig,
+    /// FALCON's reward penalty curriculum (one global scale on the listed penalty terms).
+    pub penalty_curriculum: PenaltyCurriculumConfig,
+    /// Contact-solver budget of the physics step.
+    pub solver: SolverBudget,
 }
+
+/// Iteration budget of the contact solver (hafo-dynamics' PGS with its exact active-set step). Training
+/// simulators cap their solvers hard (FALCON's PhysX runs 4 position iterations); the library default (200 sweeps,
+/// tolerance 1e-5) is for accuracy tests. Ours: 30 sweeps, tolerance 1e-4; the active-set step still solves
+/// sticking contacts exactly.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SolverBudget {
+    /// Largest number of PGS sweeps per physics step.
+    pub max_sweeps: usize,
+    /// Relative convergence tolerance of the sweeps.
+    pub tol: f64,
+}
+
+impl Default for SolverBudget {
+    fn default() -> Self {
+        Self {
+            max_sweeps: 30,
+            tol: 1e-4,
+        }
+    }
+}
+
+/// Tension (N) above which the pelvis spring counts as "on", for the reward gates of Table B.2 and the
+/// `spring_on_fraction` metric. The paper's `I(‖F_spring‖ > 0)` taken literally switches the gates on the damper's
+/// noise while the anchor sits at the pelvis; 5 N (1.5 % of the G1's weight) is our threshold.
+pub const SPRING_ON_THRESHOLD_N: f64 = 5.0;
 
 impl Default for HafoEnvConfig {
     fn default() -> Self {
@@ -84,27 +116,77 @@ impl Default for HafoEnvConfig {
             forces: ForceSetup::default(),
             randomization: RandomizationConfig::default(),
             obs_scales: ObsScales::default(),
-            rewards: RewardConfig::default(),
+            rewards: RewardConfig::default().with_spring_zero_epsilon(SPRING_ON_THRESHOLD_N),
+            penalty_curriculum: PenaltyCurriculumConfig::default(),
+            solver: SolverBudget::default(),
         }
     }
 }
 
+/// How the progressive-imitation gain α of `ref_α = q₀ + α (q_ref − q₀)` evolves.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ImitationMode {
+    /// α is a training-stage level per environment, moved at every episode end by
+    /// [`ImitationConfig::curriculum`] (FALCON's motion-scale rule: the longer the robot stays up, the closer the
+    /// arms follow the full reference) and held fixed within an episode.
+    Curriculum,
+    /// α ramps linearly inside every episode from `initial_alpha` to 1 over `ramp_s` seconds.
+    EpisodeRamp,
+}
+
 /// Progressive imitation: the upper reference is `ref_α = q₀ + α (q_ref − q₀)` with `q₀` the measured arm angles
-/// (the paper's `q₀ᵘ(t)`, "the actual joint angle vector at time t") and `α` ramping linearly from
-/// `initial_alpha` to 1 over the first `ramp_s` seconds of each episode. HAFO publishes neither the ramp shape nor
-/// its length: both are our choice.
+/// (the paper's `q₀ᵘ(t)`, "the actual joint angle vector at time t"). HAFO describes a curriculum "from simple to
+/// complex" without numbers: by default α is a per-environment training-stage level with FALCON's (disabled in its
+/// shipped config) motion-scale rule, start 0, +0.05 after an episode longer than 210 policy steps, −0.01 after one
+/// shorter than 200. The per-episode ramp stays as an option. Both schedules are our choice.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ImitationConfig {
-    /// Seconds for α to reach 1 (0: α = 1 from the start).
+    /// Which schedule drives α.
+    pub mode: ImitationMode,
+    /// The training-stage rule ([`ImitationMode::Curriculum`]); its level is α.
+    pub curriculum: CurriculumConfig,
+    /// [`ImitationMode::EpisodeRamp`]: seconds for α to reach 1 (0: α = 1 from the start).
     pub ramp_s: f64,
-    /// α at the start of an episode, in [0, 1].
+    /// [`ImitationMode::EpisodeRamp`]: α at the start of an episode, in [0, 1].
     pub initial_alpha: f64,
+}
+
+impl ImitationConfig {
+    /// FALCON's motion-scale rule: start 0, +0.05 above 210 steps, −0.01 below 200.
+    #[must_use]
+    pub fn falcon_curriculum() -> CurriculumConfig {
+        CurriculumConfig {
+            initial_level: 0.0,
+            rule: hafo_forces::CurriculumRule::Threshold {
+                raise_above: 210.0,
+                lower_below: 200.0,
+                raise_step: 0.05,
+                lower_step: 0.01,
+            },
+        }
+    }
+
+    /// α fixed at 1 (the full reference from the start), e.g. for evaluation.
+    #[must_use]
+    pub fn full() -> Self {
+        Self {
+            mode: ImitationMode::Curriculum,
+            curriculum: CurriculumConfig {
+                initial_level: 1.0,
+                rule: hafo_forces::CurriculumRule::Fixed,
+            },
+            ..Self::default()
+        }
+    }
 }
 
 impl Default for ImitationConfig {
     fn default() -> Self {
         Self {
+            mode: ImitationMode::Curriculum,
+            curriculum: Self::falcon_curriculum(),
             ramp_s: 2.0,
             initial_alpha: 0.0,
         }
@@ -415,6 +497,12 @@ impl HafoEnvConfig {
         check_pos("effort_scale", self.effort_scale)?;
         check_pos("base_height_target", self.base_height_target)?;
         check_nonneg("imitation.ramp_s", self.imitation.ramp_s)?;
+        hafo_forces::ForceCurriculum::new(self.imitation.curriculum, 0)?;
+        self.penalty_curriculum.validate()?;
+        if self.solver.max_sweeps == 0 {
+            return Err(bad("solver.max_sweeps", 0, "must be >= 1"));
+        }
+        check_pos("solver.tol", self.solver.tol)?;
         check_prob("imitation.initial_alpha", self.imitation.initial_alpha)?;
         let r = &self.reference;
         check_range("reference.frequency_hz", r.frequency_hz, 0.0)?;

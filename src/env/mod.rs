@@ -16,9 +16,15 @@
 //! ## Actions
 //! The joint action is `[lower 15 | upper 14]`, clipped to ±100. Lower targets are `q_default + 0.25·a`; upper
 //! targets are `ref_α + clamp(0.25·a, −Δ, Δ)` with Δ = [`HafoEnvConfig::upper_residual_limit`] (HAFO gives no
-//! value; 0.5 rad is our assumption). `ref_α = q₀ + α(q_ref − q₀)` where `q₀` is the measured arm and α ramps from
-//! 0 to 1 over the first [`ImitationConfig::ramp_s`] seconds of each episode (progressive imitation; the ramp shape
-//! is ours). The PD law `τ = kp(q* − q) − kd q̇` runs at every physics step with the robot crate's RL gains, torques
+//! value; 0.5 rad is our assumption). `ref_α = q₀ + α(q_ref − q₀)` where `q₀` is the measured arm and α is a
+//! per-environment training-stage level moved at each episode end ([`ImitationConfig`]; a per-episode ramp is the
+//! alternative).
+//!
+//! ## Curricula
+//! Three curricula run during training, each in the environment's saved state: the force level per environment
+//! (hafo-forces), α per environment (above), and FALCON's global reward penalty scale (hafo-rewards'
+//! [`PenaltyCurriculum`](hafo_rewards::PenaltyCurriculum)). The episode metrics report each, and the mean value of
+//! every reward term per episode second (`rew/<term>`, legged_gym's breakdown). The PD law `τ = kp(q* − q) − kd q̇` runs at every physics step with the robot crate's RL gains, torques
 //! clipped at effort × 0.9.
 //!
 //! ## Arm references
@@ -57,12 +63,13 @@ mod state;
 
 use hafo_forces::{env_seed, ForceCurriculum};
 use hafo_ppo::{AgentSpec, EnvSpec, ObsGroupSpec, StepBuffers, VecEnv};
-use hafo_rewards::RewardModel;
+use hafo_rewards::{PenaltyCurriculum, RewardModel, RewardTerm, TermValues};
 use rayon::prelude::*;
 
 pub use config::{
-    CommandConfig, ForceSetup, HafoEnvConfig, ImitationConfig, ObsScales, RandomizationConfig,
-    ReferenceConfig, ResetConfig, TerminationConfig,
+    CommandConfig, ForceSetup, HafoEnvConfig, ImitationConfig, ImitationMode, ObsScales,
+    RandomizationConfig, ReferenceConfig, ResetConfig, SolverBudget, TerminationConfig,
+    SPRING_ON_THRESHOLD_N,
 };
 pub use robot::{RobotLayout, NUM_JOINTS, NUM_LOWER, NUM_UPPER};
 pub use scenario::{Scenario, Thrust};
@@ -96,26 +103,45 @@ pub mod layout {
     pub const RIGHT_HAND_FORCE: usize = 120;
 }
 
+/// Every observation entry is clipped to ±this (FALCON's `clip_observations`).
+pub const OBSERVATION_CLIP: f32 = 100.0;
+
 /// Width of the shared actor observation (Table A.1's "whole" column).
 pub const ACTOR_OBS_DIM: usize = 111;
 /// Width of the privileged critic observation.
 pub const CRITIC_OBS_DIM: usize = 123;
 
-/// Names of the per-episode metrics, in [`EnvSpec::episode_metrics`] order.
-pub const EPISODE_METRICS: [&str; 6] = [
+/// Names of the per-episode metrics before the per-term breakdown, in [`EnvSpec::episode_metrics`] order.
+pub const EPISODE_METRICS: [&str; 9] = [
     "episode_length",
     "episode_reward_lower",
     "episode_reward_upper",
     "force_level",
     "spring_on_fraction",
     "sim_error",
+    "alpha",
+    "penalty_scale",
+    "fell",
 ];
+
+/// Every episode metric: [`EPISODE_METRICS`], then `rew/<term>` for each reward term (its weighted sum over the
+/// episode divided by the episode's duration in seconds, as legged_gym logs it).
+#[must_use]
+pub fn episode_metric_names() -> Vec<String> {
+    EPISODE_METRICS
+        .iter()
+        .map(|s| s.to_string())
+        .chain(RewardTerm::ALL.iter().map(|t| format!("rew/{}", t.name())))
+        .collect()
+}
 
 /// Shared, immutable context of a step.
 pub(crate) struct Context<'a> {
     pub cfg: &'a HafoEnvConfig,
     pub layout: &'a RobotLayout,
     pub rewards: &'a RewardModel,
+    /// Per-term reward factors of the penalty curriculum.
+    pub term_factors: &'a TermValues,
 }
 
 /// A batch of HAFO G1 environments (see the module docs).
@@ -125,6 +151,9 @@ pub struct HafoG1Env {
     layout: RobotLayout,
     rewards: RewardModel,
     curriculum: ForceCurriculum,
+    imitation: ForceCurriculum,
+    penalty: PenaltyCurriculum,
+    term_factors: TermValues,
     envs: Vec<EnvState>,
     pool: Option<rayon::ThreadPool>,
     sim_errors: u64,
@@ -193,6 +222,9 @@ impl HafoG1Env {
         let layout = RobotLayout::new(&spec_robot, &models[0], cfg.effort_scale)?;
         let rewards = RewardModel::new(cfg.rewards.clone())?;
         let curriculum = ForceCurriculum::new(cfg.forces.curriculum, n)?;
+        let imitation = ForceCurriculum::new(cfg.imitation.curriculum, n)?;
+        let penalty = PenaltyCurriculum::new(cfg.penalty_curriculum.clone())?;
+        let term_factors = penalty.multipliers();
         let envs = models
             .into_iter()
             .enumerate()
@@ -244,7 +276,7 @@ impl HafoG1Env {
             ],
             num_actions: NUM_JOINTS,
             action_names,
-            episode_metrics: EPISODE_METRICS.iter().map(|s| s.to_string()).collect(),
+            episode_metrics: episode_metric_names(),
         };
         Ok(Self {
             cfg,
@@ -252,6 +284,9 @@ impl HafoG1Env {
             layout,
             rewards,
             curriculum,
+            imitation,
+            penalty,
+            term_factors,
             envs,
             pool,
             sim_errors: 0,
@@ -276,6 +311,18 @@ impl HafoG1Env {
     #[must_use]
     pub fn curriculum(&self) -> &ForceCurriculum {
         &self.curriculum
+    }
+
+    /// The progressive-imitation curriculum (α per environment; used in [`ImitationMode::Curriculum`]).
+    #[must_use]
+    pub fn imitation_curriculum(&self) -> &ForceCurriculum {
+        &self.imitation
+    }
+
+    /// The reward penalty curriculum.
+    #[must_use]
+    pub fn penalty_curriculum(&self) -> &PenaltyCurriculum {
+        &self.penalty
     }
 
     /// Number of environment steps that failed (simulation or force/reward model error) and were reset.
@@ -421,6 +468,7 @@ impl HafoG1Env {
             cfg: &self.cfg,
             layout: &self.layout,
             rewards: &self.rewards,
+            term_factors: &self.term_factors,
         };
         let e = self
             .envs
@@ -457,8 +505,8 @@ impl HafoG1Env {
             && out.rewards.iter().all(|r| r.len() == n)
             && out.dones.len() == n
             && out.time_outs.len() == n
-            && out.metric_sums.len() == EPISODE_METRICS.len()
-            && out.metric_counts.len() == EPISODE_METRICS.len();
+            && out.metric_sums.len() == self.spec.episode_metrics.len()
+            && out.metric_counts.len() == self.spec.episode_metrics.len();
         if ok {
             Ok(())
         } else {
@@ -478,13 +526,15 @@ struct BatchSnapshot {
     num_envs: usize,
     seed: u64,
     curriculum: ForceCurriculum,
+    imitation: ForceCurriculum,
+    penalty: PenaltyCurriculum,
     sim_errors: u64,
     first_reset: bool,
     envs: Vec<state::EnvSnapshot>,
 }
 
 /// Format tag of [`BatchSnapshot`].
-const SNAPSHOT_FORMAT: &str = "hafo G1 env state v1";
+const SNAPSHOT_FORMAT: &str = "hafo G1 env state v2";
 
 impl VecEnv for HafoG1Env {
     type Error = HafoError;
@@ -501,6 +551,8 @@ impl VecEnv for HafoG1Env {
             num_envs: self.envs.len(),
             seed: self.cfg.seed,
             curriculum: self.curriculum.clone(),
+            imitation: self.imitation.clone(),
+            penalty: self.penalty.clone(),
             sim_errors: self.sim_errors,
             first_reset: self.first_reset,
             envs: self.envs.iter().map(|e| e.snapshot()).collect(),
@@ -536,11 +588,15 @@ impl VecEnv for HafoG1Env {
             cfg: &self.cfg,
             layout: &self.layout,
             rewards: &self.rewards,
+            term_factors: &self.term_factors,
         };
         for (e, s) in self.envs.iter_mut().zip(snap.envs) {
             e.restore(s, &ctx)?;
         }
         self.curriculum = snap.curriculum;
+        self.imitation = snap.imitation;
+        self.penalty = snap.penalty;
+        self.term_factors = self.penalty.multipliers();
         self.sim_errors = snap.sim_errors;
         self.first_reset = snap.first_reset;
         Ok(true)
@@ -551,15 +607,17 @@ impl VecEnv for HafoG1Env {
         let random_len = self.first_reset && self.cfg.random_initial_episode_length;
         self.first_reset = false;
         let levels = self.curriculum.levels().to_vec();
+        let alphas = self.imitation.levels().to_vec();
         let ctx = Context {
             cfg: &self.cfg,
             layout: &self.layout,
             rewards: &self.rewards,
+            term_factors: &self.term_factors,
         };
         let envs = &mut self.envs;
         Self::install(&self.pool, || {
             envs.par_iter_mut().for_each(|e| {
-                e.reset(&ctx, levels[e.index], random_len);
+                e.reset(&ctx, levels[e.index], alphas[e.index], random_len);
                 e.observe(&ctx);
             });
         });
@@ -584,6 +642,7 @@ impl VecEnv for HafoG1Env {
             cfg: &self.cfg,
             layout: &self.layout,
             rewards: &self.rewards,
+            term_factors: &self.term_factors,
         };
         // Physics, forces and rewards, in parallel over environments.
         let envs = &mut self.envs;
@@ -592,7 +651,8 @@ impl VecEnv for HafoG1Env {
                 .zip(actions.par_chunks_exact(NUM_JOINTS))
                 .for_each(|(e, a)| e.policy_step(&ctx, a));
         });
-        // Outputs, episode metrics and the curriculum, in environment order.
+        // Outputs, episode metrics and the curricula, in environment order.
+        let mut ended = Vec::new();
         for (i, e) in self.envs.iter_mut().enumerate() {
             out.rewards[0][i] = e.last_reward.0 as f32;
             out.rewards[1][i] = e.last_reward.1 as f32;
@@ -604,28 +664,44 @@ impl VecEnv for HafoG1Env {
             }
             if e.done {
                 let len = e.episode_steps as f64;
-                let values = [
+                let seconds = (e.steps_this_episode.max(1) as f64) * self.cfg.policy_dt();
+                let head = [
                     len,
                     e.episode_reward.0,
                     e.episode_reward.1,
                     e.level,
                     e.spring_on_steps as f64 / (e.steps_this_episode.max(1)) as f64,
                     if e.failed { 1.0 } else { 0.0 },
+                    e.alpha_level,
+                    self.penalty.scale(),
+                    if e.time_out { 0.0 } else { 1.0 },
                 ];
-                for (k, v) in values.iter().enumerate() {
+                let terms = e.term_sums.0.iter().map(|v| v / seconds);
+                for (k, v) in head.into_iter().chain(terms).enumerate() {
                     out.metric_sums[k] += v;
                     out.metric_counts[k] += 1;
                 }
                 self.curriculum.on_episode_end(i, len)?;
+                self.imitation.on_episode_end(i, len)?;
+                ended.push(e.steps_this_episode as f64);
             }
         }
+        self.penalty.on_episodes_end(&ended)?;
+        self.term_factors = self.penalty.multipliers();
         // Reset the finished environments and observe all.
         let levels = self.curriculum.levels().to_vec();
+        let alphas = self.imitation.levels().to_vec();
+        let ctx = Context {
+            cfg: &self.cfg,
+            layout: &self.layout,
+            rewards: &self.rewards,
+            term_factors: &self.term_factors,
+        };
         let envs = &mut self.envs;
         Self::install(&self.pool, || {
             envs.par_iter_mut().for_each(|e| {
                 if e.done {
-                    e.reset(&ctx, levels[e.index], false);
+                    e.reset(&ctx, levels[e.index], alphas[e.index], false);
                 }
                 e.observe(&ctx);
             });

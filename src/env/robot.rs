@@ -172,9 +172,15 @@ fn build_sim(
         model.set_effort_limit(j.id, j.effort_limit * cfg.effort_scale)?;
     }
     edit(&mut model)?;
+    let defaults = SimConfig::default();
     let sim_cfg = SimConfig {
         dt: cfg.sim_dt,
-        ..SimConfig::default()
+        pgs: hafo_dynamics::sim::PgsSettings {
+            max_sweeps: cfg.solver.max_sweeps,
+            tol: cfg.solver.tol,
+            ..defaults.pgs
+        },
+        ..defaults
     };
     let mut sm = SimModel::new(model, Environment::flat_ground(mu), sim_cfg, mu)?;
     for s in g1_extra_shapes(&sm.model, mu) {

@@ -8,7 +8,7 @@ use hafo_forces::{
     env_seed, Activation, AnchorSchedule, ArmLimits, BodyState, HandInput, HandLoads,
     ScheduleSampler, SpringDamper, VelocityPush, Wrench,
 };
-use hafo_rewards::{AirTimeTracker, RewardSnapshot};
+use hafo_rewards::{AirTimeTracker, RewardOutput, RewardSnapshot, TermValues};
 use nalgebra::{Rotation3, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -20,8 +20,7 @@ use super::scenario::Scenario;
 use super::{layout as ix, Context, ACTOR_OBS_DIM, CRITIC_OBS_DIM};
 use crate::error::HafoError;
 
-/// Observation clip (FALCON `clip_observations`).
-const OBS_CLIP: f32 = 100.0;
+use super::OBSERVATION_CLIP as OBS_CLIP;
 /// Foot points (foot-body frame) whose left/right distances feed the feet-parallel term: heel, ankle, toe.
 const FOOT_POINTS: [[f64; 3]; 3] = [[-0.05, 0.0, -0.03], [0.0, 0.0, 0.0], [0.12, 0.0, -0.03]];
 
@@ -57,16 +56,20 @@ pub(crate) struct EnvState {
     // Forces.
     /// Curriculum level of the current episode.
     pub level: f64,
+    /// Progressive-imitation level α of the current episode (the curriculum's; unused by the episode ramp).
+    pub alpha_level: f64,
     spring: SpringDamper,
     sampler: ScheduleSampler,
     schedule: AnchorSchedule,
     schedule_t: f64,
     activation: Activation,
+    /// The activation gate was on at the last policy step.
+    spring_gate_on: bool,
     hands: HandLoads,
     push: VelocityPush,
     spring_force: Vector3<f64>,
     hand_forces: [Vector3<f64>; 2],
-    /// Policy steps this episode with the spring force on.
+    /// Policy steps this episode with the spring tension above the on-threshold.
     pub spring_on_steps: u64,
     /// Evaluation forces and command, kept across resets.
     pub scenario: Scenario,
@@ -78,6 +81,9 @@ pub(crate) struct EnvState {
     pub last_reward: (f64, f64),
     /// Summed rewards of the current episode.
     pub episode_reward: (f64, f64),
+    /// Summed weighted value of every reward term over the current episode.
+    pub term_sums: TermValues,
+    reward_out: RewardOutput,
     // Step outcome.
     /// The last step ended the episode.
     pub done: bool,
@@ -118,10 +124,12 @@ pub(crate) struct EnvSnapshot {
     episode_steps: u64,
     steps_this_episode: u64,
     level: f64,
+    alpha_level: f64,
     sampler: ScheduleSampler,
     schedule: AnchorSchedule,
     schedule_t: f64,
     activation: Activation,
+    spring_gate_on: bool,
     hands: HandLoads,
     push: VelocityPush,
     spring_force: Vector3<f64>,
@@ -132,6 +140,7 @@ pub(crate) struct EnvSnapshot {
     prev_dof_vel: [f64; NUM_JOINTS],
     last_reward: (f64, f64),
     episode_reward: (f64, f64),
+    term_sums: TermValues,
     done: bool,
     time_out: bool,
     failed: bool,
@@ -206,11 +215,13 @@ impl EnvState {
             episode_steps: 0,
             steps_this_episode: 0,
             level: cfg.forces.curriculum.initial_level,
+            alpha_level: cfg.imitation.curriculum.initial_level,
             spring: SpringDamper::new(f.spring)?,
             sampler,
             schedule,
             schedule_t: 0.0,
             activation: Activation::new(f.activation, seed(3))?,
+            spring_gate_on: false,
             hands: HandLoads::new(f.hand_loads, 2, seed(4))?,
             push: VelocityPush::new(f.push, seed(5))?,
             spring_force: Vector3::zeros(),
@@ -222,6 +233,8 @@ impl EnvState {
             prev_dof_vel: [0.0; NUM_JOINTS],
             last_reward: (0.0, 0.0),
             episode_reward: (0.0, 0.0),
+            term_sums: TermValues::default(),
+            reward_out: RewardOutput::default(),
             done: false,
             time_out: false,
             failed: false,
@@ -307,10 +320,12 @@ impl EnvState {
             episode_steps: self.episode_steps,
             steps_this_episode: self.steps_this_episode,
             level: self.level,
+            alpha_level: self.alpha_level,
             sampler: self.sampler.clone(),
             schedule: self.schedule.clone(),
             schedule_t: self.schedule_t,
             activation: self.activation.clone(),
+            spring_gate_on: self.spring_gate_on,
             hands: self.hands.clone(),
             push: self.push.clone(),
             spring_force: self.spring_force,
@@ -321,6 +336,7 @@ impl EnvState {
             prev_dof_vel: self.prev_dof_vel,
             last_reward: self.last_reward,
             episode_reward: self.episode_reward,
+            term_sums: self.term_sums,
             done: self.done,
             time_out: self.time_out,
             failed: self.failed,
@@ -366,10 +382,12 @@ impl EnvState {
         self.episode_steps = s.episode_steps;
         self.steps_this_episode = s.steps_this_episode;
         self.level = s.level;
+        self.alpha_level = s.alpha_level;
         self.sampler = s.sampler;
         self.schedule = s.schedule;
         self.schedule_t = s.schedule_t;
         self.activation = s.activation;
+        self.spring_gate_on = s.spring_gate_on;
         self.hands = s.hands;
         self.push = s.push;
         self.spring_force = s.spring_force;
@@ -380,6 +398,7 @@ impl EnvState {
         self.prev_dof_vel = s.prev_dof_vel;
         self.last_reward = s.last_reward;
         self.episode_reward = s.episode_reward;
+        self.term_sums = s.term_sums;
         self.done = s.done;
         self.time_out = s.time_out;
         self.failed = s.failed;
@@ -392,15 +411,17 @@ impl EnvState {
     /// Progressive-imitation gain α at the current episode time.
     fn alpha(&self, ctx: &Context) -> f64 {
         let im = &ctx.cfg.imitation;
-        if im.ramp_s <= 0.0 {
-            1.0
-        } else {
-            (im.initial_alpha + (1.0 - im.initial_alpha) * self.time / im.ramp_s).min(1.0)
+        match im.mode {
+            super::ImitationMode::Curriculum => self.alpha_level,
+            super::ImitationMode::EpisodeRamp if im.ramp_s <= 0.0 => 1.0,
+            super::ImitationMode::EpisodeRamp => {
+                (im.initial_alpha + (1.0 - im.initial_alpha) * self.time / im.ramp_s).min(1.0)
+            }
         }
     }
 
-    /// Starts a new episode at curriculum level `level`.
-    pub fn reset(&mut self, ctx: &Context, level: f64, random_length: bool) {
+    /// Starts a new episode at force level `level` and imitation level `alpha`.
+    pub fn reset(&mut self, ctx: &Context, level: f64, alpha: f64, random_length: bool) {
         let (cfg, lay) = (ctx.cfg, ctx.layout);
         let max = cfg.max_episode_steps();
         // Domain randomisation drawn per episode: PD gain scales and the control delay.
@@ -466,6 +487,8 @@ impl EnvState {
         self.last_actions = [0.0; NUM_JOINTS];
         // Forces at the new level; the suspension starts at the pelvis.
         self.level = level;
+        self.alpha_level = alpha;
+        self.spring_gate_on = false;
         self.hands.reset();
         self.activation.reset();
         self.push.reset();
@@ -483,6 +506,7 @@ impl EnvState {
             self.prev_dof_vel[i] = self.sd.v[lay.idx_v[i]];
         }
         self.episode_reward = (0.0, 0.0);
+        self.term_sums = TermValues::default();
     }
 
     /// Computes the forces of this policy step and writes them into the simulation (spring and hand loads as
@@ -492,23 +516,28 @@ impl EnvState {
         self.sd.clear_external_wrenches();
         let imu = readout::imu(&self.sm, &self.sd);
         let pelvis = frame_state(&self.sd, lay.pelvis, &hafo_dynamics::SE3::identity());
-        // Pelvis spring-damper on its suspension schedule, gated on/off; a finished schedule is redrawn from
-        // the current pelvis position.
+        // Pelvis spring-damper on its suspension schedule, gated on/off. A finished schedule, and every
+        // re-engagement of the gate, draws a new schedule whose anchor starts at the current pelvis, so a robot
+        // that moved while the spring was off is never yanked back to an old anchor.
         self.spring_force = Vector3::zeros();
         let mut pelvis_wrench = Wrench::zero(pelvis.position);
         if f.spring_enabled {
-            if self.schedule_t > self.schedule.total_duration() {
+            let gain = self.activation.step(dt)?;
+            let engaged = gain > 0.0 && !self.spring_gate_on;
+            self.spring_gate_on = gain > 0.0;
+            if engaged || self.schedule_t > self.schedule.total_duration() {
                 self.schedule = self.sampler.sample(pelvis.position, self.level)?;
                 self.schedule_t = 0.0;
             }
-            let gain = self.activation.step(dt)?;
             let target = self.schedule.at(self.schedule_t)?;
             self.schedule_t += dt;
             let out = self.spring.evaluate(&pelvis, &target)?;
             let w = out.wrench.scaled(gain);
             self.spring_force = w.force;
-            if w.force.norm() > 0.0 {
+            if w.force.norm() > ctx.rewards.config().spring_zero_epsilon {
                 self.spring_on_steps += 1;
+            }
+            if w.force.norm() > 0.0 {
                 pelvis_wrench = w.shifted_to(pelvis.position);
             }
         }
@@ -747,7 +776,12 @@ impl EnvState {
             .copy_from_slice(self.air.first_contact());
         s.spring_force_norm = self.spring_force.norm();
         s.terminated = terminated;
-        let out = ctx.rewards.evaluate(&s.as_inputs())?;
+        let out = &mut self.reward_out;
+        ctx.rewards
+            .evaluate_scaled_into(&s.as_inputs(), Some(ctx.term_factors), out)?;
+        for (sum, v) in self.term_sums.0.iter_mut().zip(out.scaled.0) {
+            *sum += v;
+        }
         Ok((out.lower, out.upper))
     }
 

@@ -1,6 +1,6 @@
 //! Helpers shared by the glue's integration tests.
 
-use hafo::env::{ForceSetup, HafoEnvConfig, HafoG1Env, RandomizationConfig};
+use hafo::env::{ForceSetup, HafoEnvConfig, HafoG1Env, ImitationConfig, RandomizationConfig};
 use hafo::ppo::{StepBuffers, VecEnv};
 
 /// A quiet configuration: no randomisation, no forces, no reset noise, α = 1 from the start.
@@ -16,7 +16,7 @@ pub fn quiet(n: usize) -> HafoEnvConfig {
     };
     c.reset.lower_dof_scale = (1.0, 1.0);
     c.reset.root_velocity = 0.0;
-    c.imitation.ramp_s = 0.0;
+    c.imitation = ImitationConfig::full();
     c
 }
 
