@@ -49,6 +49,7 @@ mod kernels;
 pub mod loss;
 pub mod mlp;
 pub mod normalizer;
+pub mod onnx;
 pub mod policy;
 pub mod ppo;
 pub mod rng;
@@ -62,7 +63,10 @@ pub use error::PpoError;
 pub use mlp::{Activation, Init, Mlp};
 pub use normalizer::Normalizer;
 pub use policy::{ActorCritic, MlpActorCritic, NetworkConfig};
-pub use ppo::{AgentUpdateStats, LrSchedule, MultiAgentPpo, Parallelism, PpoConfig, TrainConfig};
+pub use ppo::{
+    Agent, AgentUpdateStats, LrSchedule, MultiAgentPpo, Parallelism, PpoConfig, RolloutBatch,
+    TrainConfig,
+};
 pub use rng::Rng;
 pub use runner::{IterationMetrics, Runner, RunnerConfig};
 pub use scalar::Scalar;

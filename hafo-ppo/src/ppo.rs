@@ -245,6 +245,33 @@ pub struct AgentUpdateStats {
     pub mean_std: f64,
 }
 
+/// One agent's rollout, flattened over samples, for running an update outside [`crate::Runner`] (a check
+/// against a reference implementation, offline data). Per-sample rows: `actor_obs` `[n][actor dim]`,
+/// `critic_obs` `[n][critic dim]`, `actions` and `means` (the rollout policy's means) `[n][action dim]`;
+/// `log_probs`, `values`, `advantages` (already normalised if wanted) and `returns` `[n]`; `old_std` is the
+/// rollout policy's σ.
+#[derive(Clone, Copy, Debug)]
+pub struct RolloutBatch<'a> {
+    /// Actor observations (already normalised if the trainer normalises).
+    pub actor_obs: &'a [f32],
+    /// Critic observations.
+    pub critic_obs: &'a [f32],
+    /// Sampled actions.
+    pub actions: &'a [f32],
+    /// Log-probabilities of the actions under the rollout policy.
+    pub log_probs: &'a [f32],
+    /// Rollout policy means.
+    pub means: &'a [f32],
+    /// Rollout policy σ per action.
+    pub old_std: &'a [f32],
+    /// Critic values at collection.
+    pub values: &'a [f32],
+    /// Advantages.
+    pub advantages: &'a [f32],
+    /// Value targets.
+    pub returns: &'a [f32],
+}
+
 /// One PPO learner: its policy, learning rate and rollout data.
 pub struct Agent {
     /// The agent's slot in the environment.
@@ -259,6 +286,96 @@ pub struct Agent {
 }
 
 impl Agent {
+    /// Runs this agent's PPO steps on `batch`, one per entry of `minibatches` (sample indices into the batch),
+    /// in order, exactly as [`MultiAgentPpo::update`] does on a rollout: the KL check and learning-rate rule,
+    /// the clipped surrogate and value losses, gradient clipping and the AdamW steps. Returns the statistics of
+    /// every step (with the learning rate after it).
+    ///
+    /// # Errors
+    /// Lengths that do not fit the agent's networks, an index outside the batch, or a non-finite loss.
+    pub fn update_on_batch(
+        &mut self,
+        cfg: &PpoConfig,
+        batch: &RolloutBatch,
+        minibatches: &[Vec<usize>],
+    ) -> Result<Vec<AgentUpdateStats>, PpoError> {
+        let a = self.spec.action_dim;
+        let (da, dc) = (self.policy.actor_obs_dim(), self.policy.critic_obs_dim());
+        let n = batch.log_probs.len();
+        check_len("batch actor_obs", n * da, batch.actor_obs.len())?;
+        check_len("batch critic_obs", n * dc, batch.critic_obs.len())?;
+        check_len("batch actions", n * a, batch.actions.len())?;
+        check_len("batch means", n * a, batch.means.len())?;
+        check_len("batch old_std", a, batch.old_std.len())?;
+        for (what, v) in [
+            ("batch values", batch.values),
+            ("batch advantages", batch.advantages),
+            ("batch returns", batch.returns),
+        ] {
+            check_len(what, n, v.len())?;
+        }
+        if let Some(&i) = minibatches.iter().flatten().find(|&&i| i >= n) {
+            return Err(PpoError::InvalidConfig {
+                field: "minibatch index",
+                value: i.to_string(),
+                reason: "outside the batch",
+            });
+        }
+        // The batch takes the place of the rollout storage for these steps; the storage comes back after.
+        let rollout = std::mem::take(&mut self.storage);
+        let s = &mut self.storage;
+        s.actions = batch.actions.to_vec();
+        s.log_probs = batch.log_probs.to_vec();
+        s.means = batch.means.to_vec();
+        s.old_std = batch.old_std.to_vec();
+        s.values = batch.values.to_vec();
+        s.advantages = batch.advantages.to_vec();
+        s.returns = batch.returns.to_vec();
+        let largest = minibatches.iter().map(Vec::len).max().unwrap_or(0);
+        let m = &mut self.scratch;
+        for (buf, width) in [
+            (&mut m.actions, a),
+            (&mut m.old_mean, a),
+            (&mut m.mean, a),
+            (&mut m.d_mean, a),
+            (&mut m.old_log_prob, 1),
+            (&mut m.advantages, 1),
+            (&mut m.returns, 1),
+            (&mut m.old_values, 1),
+            (&mut m.values, 1),
+            (&mut m.log_prob, 1),
+            (&mut m.d_values, 1),
+        ] {
+            if buf.len() < largest * width {
+                buf.resize(largest * width, 0.0);
+            }
+        }
+        let mut stats = Vec::with_capacity(minibatches.len());
+        let (mut ao, mut co) = (Vec::new(), Vec::new());
+        for idx in minibatches {
+            ao.clear();
+            co.clear();
+            for &i in idx {
+                ao.extend_from_slice(&batch.actor_obs[i * da..(i + 1) * da]);
+                co.extend_from_slice(&batch.critic_obs[i * dc..(i + 1) * dc]);
+            }
+            let step = self.update_minibatch(cfg, &ao, &co, idx);
+            let mut st = match step {
+                Ok(st) => st,
+                Err(e) => {
+                    self.storage = rollout;
+                    return Err(e);
+                }
+            };
+            st.learning_rate = self.learning_rate;
+            let std = self.policy.action_std();
+            st.mean_std = std.iter().map(|&x| x as f64).sum::<f64>() / std.len().max(1) as f64;
+            stats.push(st);
+        }
+        self.storage = rollout;
+        Ok(stats)
+    }
+
     fn check_std(&self) -> Result<(), PpoError> {
         for (i, &s) in self.policy.action_std().iter().enumerate() {
             if !(s.is_finite() && s > 0.0) {

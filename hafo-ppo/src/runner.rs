@@ -250,21 +250,37 @@ impl<E: VecEnv> Runner<E> {
 
     /// Runs `iterations` more iterations with logging and checkpoints; returns every row.
     pub fn learn(&mut self, iterations: usize) -> Result<Vec<IterationMetrics>, PpoError> {
-        let end = self.iteration + iterations;
-        let mut rows = Vec::with_capacity(iterations);
+        self.learn_with(iterations, |_| true)
+    }
+
+    /// As [`Runner::learn`], calling `keep_going` after every iteration (logged and checkpointed by then); a
+    /// `false` stops the run early (a wall-clock budget, a signal). Either way the final checkpoint and the policy
+    /// export are written.
+    pub fn learn_with(
+        &mut self,
+        iterations: usize,
+        mut keep_going: impl FnMut(&IterationMetrics) -> bool,
+    ) -> Result<Vec<IterationMetrics>, PpoError> {
+        let end = self.iteration.saturating_add(iterations);
+        let mut rows = Vec::with_capacity(iterations.min(4096));
         while self.iteration < end {
             let m = self.iterate()?;
             self.log(&m, end)?;
             let it = self.iteration;
+            let go_on = keep_going(&m);
             if let Some(dir) = self.config.log_dir.clone() {
                 if self.config.save_interval > 0
                     && it.is_multiple_of(self.config.save_interval)
                     && it != end
+                    && go_on
                 {
                     self.save_checkpoint(&dir.join(format!("checkpoint_{it}.safetensors")))?;
                 }
             }
             rows.push(m);
+            if !go_on {
+                break;
+            }
         }
         if let Some(dir) = self.config.log_dir.clone() {
             self.save_checkpoint(&dir.join(format!("checkpoint_{}.safetensors", self.iteration)))?;
@@ -305,8 +321,13 @@ impl<E: VecEnv> Runner<E> {
         if self.config.print_interval > 0
             && (m.iteration.is_multiple_of(self.config.print_interval) || m.iteration + 1 == end)
         {
+            let of = if end == usize::MAX {
+                String::new()
+            } else {
+                format!("/{end}")
+            };
             let mut line = format!(
-                "[{:>5}/{end}] steps {:>10} len {:>7.1}",
+                "[{:>5}{of}] steps {:>10} len {:>7.1}",
                 m.iteration + 1,
                 m.total_steps,
                 m.mean_episode_length
