@@ -1,12 +1,14 @@
 //! Runs the HAFO paper's simulation protocols (Table 1 hand loads, Table 2 suspension, Figure 4 thrusts) on a
-//! policy exported by `train_g1`, or on the zero-residual baseline:
+//! policy exported by `train_g1`, on the policy shipped in `policies/g1_hafo/`, or on the zero-action baseline:
 //!
-//! `cargo run --release --example evaluate_g1 -- [--policy runs/train_g1/policy.json] [--protocol
-//! hand-loads|suspension|thrust|all] [--envs N] [--seconds T] [--seed S] [--threads K] [--random-directions]`
+//! `cargo run --release --example evaluate_g1 -- [--policy runs/train_g1/policy.json | --zero-actions]
+//! [--protocol hand-loads|suspension|thrust|all] [--envs N] [--seconds T] [--seed S] [--threads K]
+//! [--alpha A] [--random-directions]`
 //!
-//! Without `--policy` every action is zero (legs at the default pose, arms open-loop on the reference). The
-//! environment configuration is read from `env_config.json` beside the policy when present. Output: one line
-//! per case, `protocol case metric=mean±std ...` (docs/reproducing.md explains the metrics).
+//! Without `--policy` the shipped policy is evaluated; `--zero-actions` sets every action to zero (legs at the
+//! default pose, arms open-loop on the reference). The environment configuration is read from `env_config.json`
+//! beside the policy. Output: one line per case, `protocol case metric=mean±std ...` (docs/reproducing.md
+//! explains the metrics).
 
 use std::path::PathBuf;
 
@@ -16,31 +18,42 @@ use hafo::eval::{
     HandForceDirection, MeanStd, ThrustMode, ZeroActions,
 };
 
+/// The policy shipped with the repository.
+const SHIPPED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/policies/g1_hafo/policy.json");
+
 struct Args {
     policy: Option<PathBuf>,
+    zero: bool,
     protocol: String,
     envs: usize,
     seconds: f64,
     seed: u64,
     threads: usize,
     random_directions: bool,
+    alpha: f64,
 }
 
 fn parse_args() -> Result<Args, String> {
     let mut a = Args {
         policy: None,
+        zero: false,
         protocol: "all".into(),
         envs: 16,
         seconds: 10.0,
         seed: 1,
         threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
         random_directions: false,
+        alpha: 1.0,
     };
     let argv: Vec<String> = std::env::args().skip(1).collect();
     let mut it = argv.iter();
     while let Some(flag) = it.next() {
         if flag == "--random-directions" {
             a.random_directions = true;
+            continue;
+        }
+        if flag == "--zero-actions" {
+            a.zero = true;
             continue;
         }
         let value = it
@@ -58,10 +71,15 @@ fn parse_args() -> Result<Args, String> {
                     .map_err(|e| format!("--seconds {value}: {e}"))?
             }
             "--seed" => a.seed = int(&value)?,
+            "--alpha" => {
+                a.alpha = value
+                    .parse()
+                    .map_err(|e| format!("--alpha {value}: {e}"))?
+            }
             "--threads" => a.threads = int(&value)?.max(1) as usize,
             other => {
                 return Err(format!(
-                    "unknown flag {other} (use --policy --protocol --envs --seconds --seed --threads --random-directions)"
+                    "unknown flag {other} (use --policy --zero-actions --protocol --envs --seconds --seed --threads --alpha --random-directions)"
                 ))
             }
         }
@@ -98,8 +116,16 @@ fn line(protocol: &str, case: &str, r: &CaseResult) {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args = parse_args()?;
+    if args.zero && args.policy.is_some() {
+        return Err("--zero-actions and --policy exclude each other".into());
+    }
+    let policy = match (&args.policy, args.zero) {
+        (Some(p), _) => Some(p.clone()),
+        (None, false) => Some(PathBuf::from(SHIPPED)),
+        (None, true) => None,
+    };
     let mut env = HafoEnvConfig::default();
-    let mut controller: Box<dyn Controller> = match &args.policy {
+    let mut controller: Box<dyn Controller> = match &policy {
         Some(p) => {
             let env_file = p.with_file_name("env_config.json");
             if env_file.exists() {
@@ -119,6 +145,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         seconds: args.seconds,
         seed: args.seed,
         threads: args.threads,
+        alpha: args.alpha,
         env,
         ..EvalConfig::default()
     };

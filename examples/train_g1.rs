@@ -1,104 +1,182 @@
-//! Trains HAFO's two agents (lower body 15 actions, upper body 14) on the G1 environment with hafo-ppo:
-//! `cargo run --release --example train_g1 [-- --envs N --iterations K --seed S --out DIR --resume CKPT]`.
+//! Trains HAFO's two agents (lower body 15 actions, upper body 14) on the G1 environment with hafo-ppo, then
+//! evaluates the exported policy on the paper's Table 1 protocol (hand loads of 10, 30 and 50 N).
 //!
-//! The built-in defaults (64 environments, 30 iterations of 24 steps) run in a few minutes on a 2-core CPU and
-//! demonstrate the pipeline; they do not reproduce the paper's behaviour, which needs thousands of environments
-//! and thousands of iterations (docs/reproducing.md).
+//! `cargo run --release --example train_g1 [-- --preset cpu|paper --minutes M --iterations N --envs N --seed S
+//! --threads K --out DIR --resume CKPT --hidden 256,128,64 --epochs E --mini-batches B --steps T --lr LR
+//! --eval-envs N --no-eval]`
+//!
+//! Defaults: the `cpu` preset (docs/reproducing.md), 60 minutes of wall time, outputs in `runs/train_g1`
+//! (`metrics.csv`, checkpoints, `policy.safetensors` + `policy.json`, `policy.onnx` and one ONNX model per
+//! agent, `env_config.json`, `train_config.json`). The run stops at whichever of `--minutes` and `--iterations` comes first, or on
+//! Ctrl-C; in every case the final checkpoint and the export are written. A progress bar is shown when stdout is a
+//! terminal, plain lines otherwise. `--resume` continues a checkpoint bit for bit (same flags).
 
+use std::io::IsTerminal;
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
 
-use hafo::env::{HafoEnvConfig, HafoG1Env};
-use hafo::ppo::{NetworkConfig, PpoConfig, Runner, RunnerConfig, TrainConfig};
+use hafo::env::HafoG1Env;
+use hafo::eval::{hand_loads, EvalConfig, ExportedPolicy, HandForceDirection, MeanStd};
+use hafo::ppo::{IterationMetrics, Runner, RunnerConfig};
+use hafo::presets::Preset;
 
 /// Command-line options.
 struct Args {
-    envs: usize,
+    preset: Preset,
+    envs: Option<usize>,
     iterations: usize,
+    minutes: f64,
     seed: u64,
     out: PathBuf,
     resume: Option<PathBuf>,
     threads: usize,
+    hidden: Option<Vec<usize>>,
+    epochs: Option<usize>,
+    mini_batches: Option<usize>,
+    steps: Option<usize>,
+    lr: Option<f64>,
+    eval_envs: usize,
+    eval: bool,
 }
+
+const FLAGS: &str =
+    "--preset --minutes --iterations --envs --seed --threads --out --resume --hidden --epochs \
+                     --mini-batches --steps --lr --eval-envs --no-eval";
 
 /// Parses `--flag value` pairs; unknown flags and bad values are errors.
 fn parse_args() -> Result<Args, String> {
     let mut a = Args {
-        envs: 64,
-        iterations: 30,
+        preset: Preset::Cpu,
+        envs: None,
+        iterations: usize::MAX,
+        minutes: 60.0,
         seed: 1,
         out: PathBuf::from("runs/train_g1"),
         resume: None,
         threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+        hidden: None,
+        epochs: None,
+        mini_batches: None,
+        steps: None,
+        lr: None,
+        eval_envs: 16,
+        eval: true,
     };
     let argv: Vec<String> = std::env::args().skip(1).collect();
     let mut it = argv.iter();
     while let Some(flag) = it.next() {
+        if flag == "--no-eval" {
+            a.eval = false;
+            continue;
+        }
         let value = it
             .next()
             .ok_or_else(|| format!("{flag} needs a value"))?
             .clone();
-        let num = |v: &str| v.parse::<u64>().map_err(|e| format!("{flag} {v}: {e}"));
+        let int = |v: &str| {
+            v.parse::<usize>()
+                .map_err(|e| format!("{flag} {v}: {e}"))
+                .and_then(|x| {
+                    if x == 0 {
+                        Err(format!("{flag} must be at least 1"))
+                    } else {
+                        Ok(x)
+                    }
+                })
+        };
+        let real = |v: &str| {
+            v.parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite() && *x > 0.0)
+                .ok_or_else(|| format!("{flag} {v}: need a positive number"))
+        };
         match flag.as_str() {
-            "--envs" => a.envs = num(&value)? as usize,
-            "--iterations" => a.iterations = num(&value)? as usize,
-            "--seed" => a.seed = num(&value)?,
-            "--threads" => a.threads = num(&value)?.max(1) as usize,
+            "--preset" => a.preset = Preset::parse(&value)?,
+            "--envs" => a.envs = Some(int(&value)?),
+            "--iterations" => a.iterations = int(&value)?,
+            "--minutes" => a.minutes = real(&value)?,
+            "--seed" => a.seed = value.parse().map_err(|e| format!("--seed {value}: {e}"))?,
+            "--threads" => a.threads = int(&value)?,
             "--out" => a.out = PathBuf::from(value),
             "--resume" => a.resume = Some(PathBuf::from(value)),
-            other => {
-                return Err(format!(
-                    "unknown flag {other} (use --envs --iterations --seed --threads --out --resume)"
-                ))
+            "--hidden" => {
+                let h = value.split(',').map(int).collect::<Result<Vec<_>, _>>()?;
+                a.hidden = Some(h);
             }
+            "--epochs" => a.epochs = Some(int(&value)?),
+            "--mini-batches" => a.mini_batches = Some(int(&value)?),
+            "--steps" => a.steps = Some(int(&value)?),
+            "--lr" => a.lr = Some(real(&value)?),
+            "--eval-envs" => a.eval_envs = int(&value)?,
+            other => return Err(format!("unknown flag {other} (use {FLAGS})")),
         }
     }
     Ok(a)
 }
 
+/// `mean±std`, or `n/a`.
+fn stat(s: &MeanStd) -> String {
+    if s.count == 0 {
+        "n/a".into()
+    } else {
+        format!("{:.3}±{:.3}", s.mean, s.std)
+    }
+}
+
+/// Index of an episode metric by name.
+fn metric(m: &IterationMetrics, names: &[String], name: &str) -> f64 {
+    names
+        .iter()
+        .position(|n| n == name)
+        .and_then(|i| m.env_metrics.get(i).copied())
+        .unwrap_or(f64::NAN)
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args = parse_args()?;
     std::fs::create_dir_all(&args.out)?;
-    let env_cfg = HafoEnvConfig {
-        num_envs: args.envs,
-        seed: args.seed,
-        threads: args.threads,
-        random_initial_episode_length: true,
-        ..HafoEnvConfig::default()
-    };
+    let envs = args.envs.unwrap_or(args.preset.default_envs());
+    let mut cfg = args.preset.configs(envs, args.threads);
+    cfg.env.seed = args.seed;
+    if let Some(h) = &args.hidden {
+        for a in &mut cfg.train.agents {
+            a.actor_hidden = h.clone();
+            a.critic_hidden = h.clone();
+        }
+    }
+    let ppo = &mut cfg.train.ppo;
+    if let Some(e) = args.epochs {
+        ppo.num_learning_epochs = e;
+    }
+    if let Some(b) = args.mini_batches {
+        ppo.num_mini_batches = b;
+    }
+    if let Some(t) = args.steps {
+        ppo.num_steps_per_env = t;
+    }
+    if let Some(lr) = args.lr {
+        ppo.learning_rate = lr;
+    }
     std::fs::write(
         args.out.join("env_config.json"),
-        serde_json::to_string_pretty(&env_cfg)?,
+        serde_json::to_string_pretty(&cfg.env)?,
     )?;
-    let env = HafoG1Env::new(env_cfg)?;
-    // Table C.3: MLP [512, 256, 128], 24 steps per env, lr 1e-3, etc. (PpoConfig's defaults).
-    let net = NetworkConfig {
-        actor_hidden: vec![512, 256, 128],
-        critic_hidden: vec![512, 256, 128],
-        ..NetworkConfig::default()
-    };
-    // FALCON's initial action std per agent: 0.8 for the lower body, 0.6 for the upper body.
-    let lower = NetworkConfig {
-        init_std: 0.8,
-        ..net.clone()
-    };
-    let upper = NetworkConfig {
-        init_std: 0.6,
-        ..net
-    };
-    let train = TrainConfig {
-        ppo: PpoConfig::default(),
-        agents: vec![lower, upper],
-        threads: args.threads,
-        ..TrainConfig::default()
-    };
+    std::fs::write(
+        args.out.join("train_config.json"),
+        serde_json::to_string_pretty(&cfg.train)?,
+    )?;
+    let env = HafoG1Env::new(cfg.env.clone())?;
+    let interactive = std::io::stdout().is_terminal();
     let runner_cfg = RunnerConfig {
         seed: args.seed,
         log_dir: Some(args.out.clone()),
-        save_interval: 10,
-        print_interval: 1,
+        save_interval: 50,
+        print_interval: if interactive { 0 } else { 1 },
         ..RunnerConfig::default()
     };
-    let mut runner = Runner::new(env, train, runner_cfg)?;
+    let mut runner = Runner::new(env, cfg.train.clone(), runner_cfg)?;
     if let Some(ckpt) = &args.resume {
         let env_restored = runner.load_checkpoint(ckpt)?;
         println!(
@@ -107,23 +185,131 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             runner.iteration()
         );
     }
-    let rows = runner.learn(args.iterations)?;
-    let last = rows.last();
-    let len = last.map_or(f64::NAN, |m| m.mean_episode_length);
-    let ret = |k: usize| {
-        last.and_then(|m| m.agents.get(k))
-            .map_or(f64::NAN, |a| a.mean_step_reward)
-    };
     println!(
-        "final: iterations {} envs {} mean_episode_length {len:.1} mean_step_reward lower {:.4} upper {:.4} \
-         sim_errors {} mean_force_level {:.3} (outputs in {})",
-        runner.iteration(),
-        args.envs,
-        ret(0),
-        ret(1),
-        runner.env.sim_error_count(),
-        runner.env.curriculum().mean_level(),
+        "train_g1: preset {} | {} envs × {} steps | networks {:?} | {} threads | budget {} min{} | out {}",
+        args.preset.name(),
+        envs,
+        cfg.train.ppo.num_steps_per_env,
+        cfg.train.agents[0].actor_hidden,
+        args.threads,
+        args.minutes,
+        if args.iterations == usize::MAX {
+            String::new()
+        } else {
+            format!(" or {} iterations", args.iterations)
+        },
         args.out.display()
     );
+    // Ctrl-C stops after the current iteration (then checkpoint and export); a second one exits at once.
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        ctrlc::set_handler(move || {
+            if stop.swap(true, Ordering::SeqCst) {
+                std::process::exit(130);
+            }
+            eprintln!("\nstopping after this iteration (Ctrl-C again to quit at once)");
+        })?;
+    }
+    let names = runner.ppo.spec.episode_metrics.clone();
+    let budget = Duration::from_secs_f64(args.minutes * 60.0);
+    let start = Instant::now();
+    let bar = interactive.then(|| {
+        let b = indicatif::ProgressBar::new(budget.as_secs().max(1));
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:30}] ETA {eta} | {msg}",
+            )
+            .expect("static template")
+            .progress_chars("=> "),
+        );
+        b
+    });
+    let rows = runner.learn_with(args.iterations, |m| {
+        let elapsed = start.elapsed();
+        if let Some(b) = &bar {
+            b.set_position(elapsed.as_secs().min(budget.as_secs()));
+            b.set_message(format!(
+                "it {} | {:.0} steps/s | len {:.0} | force {:.2} | alpha {:.2} | penalty {:.3}",
+                m.iteration + 1,
+                m.steps_per_second,
+                m.mean_episode_length,
+                metric(m, &names, "force_level"),
+                metric(m, &names, "alpha"),
+                metric(m, &names, "penalty_scale"),
+            ));
+        }
+        !stop.load(Ordering::SeqCst) && elapsed < budget
+    })?;
+    if let Some(b) = bar {
+        b.finish();
+    }
+    // ONNX beside the safetensors export: the joint policy and one model per agent.
+    let onnx = hafo::deploy::export_onnx(
+        &args.out.join("policy.json"),
+        &args.out,
+        vec![("env_config".into(), serde_json::to_string(&cfg.env)?)],
+    )?;
+    println!(
+        "onnx: {}",
+        onnx.iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    let last = rows.last();
+    let len = last.map_or(f64::NAN, |m| m.mean_episode_length);
+    println!(
+        "final: iterations {} transitions {} wall {:.1} min | mean_episode_length {len:.1} | force level {:.3} | \
+         alpha {:.3} | penalty scale {:.3} | sim_errors {} | outputs in {}",
+        runner.iteration(),
+        last.map_or(0, |m| m.total_steps),
+        start.elapsed().as_secs_f64() / 60.0,
+        runner.env.curriculum().mean_level(),
+        runner.env.imitation_curriculum().mean_level(),
+        runner.env.penalty_curriculum().scale(),
+        runner.env.sim_error_count(),
+        args.out.display()
+    );
+    if args.eval {
+        // Table 1 on the export, as evaluate_g1 would run it.
+        let policy = args.out.join("policy.json");
+        let mut controller = ExportedPolicy::load(&policy)?;
+        let eval = EvalConfig {
+            num_envs: args.eval_envs,
+            threads: args.threads,
+            env: cfg.env.clone(),
+            ..EvalConfig::default()
+        };
+        println!(
+            "evaluation: Table 1 hand loads on {} ({} envs, {} s)",
+            policy.display(),
+            eval.num_envs,
+            eval.seconds
+        );
+        for (f, r) in hand_loads(
+            &mut controller,
+            &eval,
+            &[10.0, 30.0, 50.0],
+            HandForceDirection::Down,
+        )? {
+            println!(
+                "table1 hand_force_{f}N e_upper_rad={} e_vel={} fell={:.2} (paper HAFO: E_upper {} rad, E_vel {} m/s)",
+                stat(&r.e_upper),
+                stat(&r.e_vel),
+                r.fall_fraction,
+                match f as u32 {
+                    10 => "0.22",
+                    30 => "0.41",
+                    _ => "0.46",
+                },
+                match f as u32 {
+                    10 => "0.33",
+                    30 => "0.48",
+                    _ => "0.53",
+                },
+            );
+        }
+    }
     Ok(())
 }

@@ -9,9 +9,11 @@ pub use hafo_ppo as ppo;
 pub use hafo_rewards as rewards;
 pub use hafo_robots as robots;
 
+pub mod deploy;
 pub mod env;
 pub mod error;
 pub mod eval;
+pub mod presets;
 
 pub use env::{HafoEnvConfig, HafoG1Env};
 pub use error::HafoError;

@@ -1,0 +1,166 @@
+//! Training presets for `train_g1`: the paper's set-up (Table C.3) and the set-up that learns fastest per
+//! wall-clock second on a CPU. Each preset is a complete environment + trainer configuration; command-line flags
+//! override single fields.
+//!
+//! ```
+//! use hafo::presets::Preset;
+//! let paper = Preset::Paper.configs(4096, 1);
+//! assert_eq!(paper.train.agents[0].actor_hidden, vec![512, 256, 128]);
+//! assert_eq!(paper.train.ppo.learning_rate, 1e-3);
+//! let cpu = Preset::Cpu.configs(Preset::Cpu.default_envs(), 1);
+//! assert!(cpu.train.agents[0].actor_hidden[0] < 512);
+//! ```
+
+use hafo_ppo::{NetworkConfig, PpoConfig, TrainConfig};
+use serde::{Deserialize, Serialize};
+
+use crate::env::HafoEnvConfig;
+
+/// A named training set-up.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Preset {
+    /// The paper's Table C.3 exactly: MLP [512, 256, 128] for all four networks, 24 steps per environment,
+    /// 5 epochs × 4 mini-batches, lr 1e-3 adaptive (desired KL 0.01), clip 0.2, γ 0.99, λ 0.95, value
+    /// coefficient 1, entropy 0.01, AdamW weight decay 0.01, gradient clip 1; FALCON's 4096 environments and
+    /// initial σ 0.8 / 0.6.
+    Paper,
+    /// What learns fastest per wall-clock second on a 2-core CPU (docs/reproducing.md lists every deviation
+    /// from [`Preset::Paper`] with its measured effect): smaller networks, fewer environments, observation
+    /// normalisation.
+    Cpu,
+}
+
+/// The configurations a preset stands for.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PresetConfigs {
+    /// Environment.
+    pub env: HafoEnvConfig,
+    /// Trainer (PPO and one network per agent: lower body, upper body).
+    pub train: TrainConfig,
+}
+
+impl Preset {
+    /// Parses `paper` or `cpu`.
+    ///
+    /// # Errors
+    /// Any other name, with the accepted ones in the message.
+    pub fn parse(name: &str) -> Result<Self, String> {
+        match name {
+            "paper" => Ok(Self::Paper),
+            "cpu" => Ok(Self::Cpu),
+            other => Err(format!("unknown preset {other:?} (use paper or cpu)")),
+        }
+    }
+
+    /// The preset's name.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Paper => "paper",
+            Self::Cpu => "cpu",
+        }
+    }
+
+    /// Number of environments the preset trains with.
+    #[must_use]
+    pub fn default_envs(self) -> usize {
+        match self {
+            Self::Paper => 4096,
+            Self::Cpu => 1024,
+        }
+    }
+
+    /// The environment and trainer configurations for `num_envs` environments and `threads` worker threads.
+    #[must_use]
+    pub fn configs(self, num_envs: usize, threads: usize) -> PresetConfigs {
+        let mut env = HafoEnvConfig {
+            num_envs,
+            threads,
+            random_initial_episode_length: true,
+            ..HafoEnvConfig::default()
+        };
+        if self == Self::Cpu {
+            // A CPU run sees ~20x fewer episodes per environment than FALCON's GPU runs: the force level and α
+            // climb +0.05 per long episode and fall −0.1 per short one, so a level settles where about two
+            // episodes in three are long (FALCON's +0.02/−0.02 settles at one in two, and its α rule's
+            // +0.05/−0.01 at one in six); the penalty scale's running length averages over as many episodes per
+            // environment as FALCON's (10 000 of 4096 environments) and moves 3x faster per call.
+            let rule = hafo_forces::CurriculumRule::Threshold {
+                raise_above: 210.0,
+                lower_below: 200.0,
+                raise_step: 0.05,
+                lower_step: 0.1,
+            };
+            env.forces.curriculum.rule = rule;
+            env.imitation.curriculum.rule = rule;
+            let pc = &mut env.penalty_curriculum;
+            pc.ema_horizon = (pc.ema_horizon * num_envs as f64 / 4096.0).max(1.0);
+            pc.up_rate = 3e-4;
+            pc.down_rate = 3e-4;
+        }
+        let (hidden, ppo) = match self {
+            Self::Paper => (vec![512, 256, 128], PpoConfig::default()),
+            Self::Cpu => (
+                vec![256, 128, 64],
+                PpoConfig {
+                    obs_normalization: true,
+                    ..PpoConfig::default()
+                },
+            ),
+        };
+        let net = NetworkConfig {
+            actor_hidden: hidden.clone(),
+            critic_hidden: hidden,
+            ..NetworkConfig::default()
+        };
+        // FALCON's initial action σ per agent: 0.8 for the lower body, 0.6 for the upper body.
+        let lower = NetworkConfig {
+            init_std: 0.8,
+            ..net.clone()
+        };
+        let upper = NetworkConfig {
+            init_std: 0.6,
+            ..net
+        };
+        PresetConfigs {
+            env,
+            train: TrainConfig {
+                ppo,
+                agents: vec![lower, upper],
+                threads,
+                ..TrainConfig::default()
+            },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The paper preset is Table C.3 line by line.
+    #[test]
+    fn paper_is_table_c3() {
+        let c = Preset::Paper.configs(4096, 2);
+        let p = &c.train.ppo;
+        assert_eq!(p.clip_param, 0.2);
+        assert_eq!(p.gamma, 0.99);
+        assert_eq!(p.lam, 0.95);
+        assert_eq!(p.value_loss_coef, 1.0);
+        assert_eq!(p.entropy_coef, 0.01);
+        assert_eq!(p.learning_rate, 1e-3);
+        assert_eq!(p.adamw.weight_decay, 0.01);
+        assert_eq!(p.max_grad_norm, 1.0);
+        assert_eq!(p.desired_kl, 0.01);
+        assert_eq!(p.num_steps_per_env, 24);
+        assert_eq!((p.num_learning_epochs, p.num_mini_batches), (5, 4));
+        for a in &c.train.agents {
+            assert_eq!(a.actor_hidden, vec![512, 256, 128]);
+            assert_eq!(a.critic_hidden, vec![512, 256, 128]);
+        }
+        assert_eq!(c.env.num_envs, 4096);
+        assert_eq!(Preset::parse("paper"), Ok(Preset::Paper));
+        assert!(Preset::parse("gpu").is_err());
+    }
+}
