@@ -212,3 +212,44 @@ fn re_engaged_spring_starts_above_the_current_pelvis() {
     }
     assert!(strongest > 5.0, "the spring never pulled ({strongest} N)");
 }
+
+#[test]
+fn spring_strength_follows_the_force_level() {
+    let force_at = |level: f64, scales: bool| {
+        let mut cfg = quiet(1);
+        cfg.forces.spring_enabled = true;
+        cfg.forces.spring_scales_with_level = scales;
+        cfg.forces.activation = ActivationConfig {
+            period_s: (10.0, 10.0),
+            on_fraction: (1.0, 1.0),
+            dropout_probability: 0.0,
+        };
+        cfg.forces.suspension = SuspensionRanges {
+            hold_before_s: (5.0, 5.0),
+            height_m: (0.0, 0.0),
+            ..SuspensionRanges::default()
+        };
+        cfg.forces.curriculum = CurriculumConfig {
+            initial_level: level,
+            rule: CurriculumRule::Fixed,
+        };
+        let (mut env, mut out) = started(cfg);
+        // The pelvis moving at 0.5 m/s sideways: the damper pulls back.
+        let (q, v) = env.robot_state(0).unwrap();
+        let (q, mut v) = (q.to_vec(), v.to_vec());
+        v[1] = 0.5;
+        env.set_robot_state(0, &q, &v).unwrap();
+        env.step(&[0.0; 29], &mut out).unwrap();
+        let (_, critic) = env.observation(0).unwrap();
+        (0..3)
+            .map(|i| f64::from(critic[layout::SPRING_FORCE + i]) * 10.0)
+            .map(|x| x * x)
+            .sum::<f64>()
+            .sqrt()
+    };
+    let full = force_at(1.0, true);
+    assert!(full > 20.0, "{full}");
+    let half = force_at(0.5, true);
+    assert!((half / full - 0.5).abs() < 1e-5, "{half} vs {full}");
+    assert!((force_at(0.5, false) - full).abs() < 1e-4 * full);
+}

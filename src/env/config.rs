@@ -308,6 +308,12 @@ pub struct ForceSetup {
     pub spring_enabled: bool,
     /// Spring-damper gains (hafo-forces defaults: 200 N/m, 100 N·s/m).
     pub spring: SpringDamperConfig,
+    /// Scale the spring-damper's force by the environment's force level too (not only the lift height), so a
+    /// low level trains without a strong tether. Without it the 200 N/m, 100 N·s/m spring anchored at the pelvis
+    /// holds a robot up from the first episode, the policy learns to lean on it (on for 70-95 % of the steps),
+    /// and it falls within about a second once the spring is gone. Our choice; HAFO publishes no spring
+    /// schedule.
+    pub spring_scales_with_level: bool,
     /// Suspension schedule ranges; the lift height is scaled by the curriculum level.
     pub suspension: SuspensionRanges,
     /// On/off gate of the spring.
@@ -329,6 +335,7 @@ impl Default for ForceSetup {
         Self {
             spring_enabled: true,
             spring: SpringDamperConfig::default(),
+            spring_scales_with_level: true,
             suspension: SuspensionRanges::default(),
             activation: ActivationConfig::default(),
             hand_loads_enabled: true,

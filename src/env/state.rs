@@ -532,7 +532,12 @@ impl EnvState {
             let target = self.schedule.at(self.schedule_t)?;
             self.schedule_t += dt;
             let out = self.spring.evaluate(&pelvis, &target)?;
-            let w = out.wrench.scaled(gain);
+            let strength = if f.spring_scales_with_level {
+                self.level
+            } else {
+                1.0
+            };
+            let w = out.wrench.scaled(gain * strength);
             self.spring_force = w.force;
             if w.force.norm() > ctx.rewards.config().spring_zero_epsilon {
                 self.spring_on_steps += 1;
