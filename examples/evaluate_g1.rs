@@ -121,7 +121,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let policy = match (&args.policy, args.zero) {
         (Some(p), _) => Some(p.clone()),
-        (None, false) => Some(PathBuf::from(SHIPPED)),
+        (None, false) => {
+            let shipped = PathBuf::from(SHIPPED);
+            if !shipped.exists() {
+                return Err(format!(
+                    "no shipped policy at {SHIPPED} yet: pass --policy PATH (a train_g1 export) or --zero-actions"
+                )
+                .into());
+            }
+            Some(shipped)
+        }
         (None, true) => None,
     };
     let mut env = HafoEnvConfig::default();
