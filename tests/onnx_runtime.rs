@@ -74,8 +74,13 @@ fn exported_policy_onnx_matches_rust_inference_in_onnxruntime() {
 fn shipped_policy_onnx_matches_rust_inference_in_onnxruntime() {
     let policy = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("policies/g1_hafo/policy.json");
     if !policy.exists() {
-        eprintln!("no shipped policy in policies/g1_hafo yet: only the freshly exported one is checked");
+        eprintln!(
+            "no shipped policy in policies/g1_hafo yet: only the freshly exported one is checked"
+        );
         return;
     }
-    check(&policy, &PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("onnx_shipped"));
+    check(
+        &policy,
+        &PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("onnx_shipped"),
+    );
 }
