@@ -58,6 +58,16 @@ pub enum HafoError {
         /// What went wrong.
         reason: String,
     },
+    /// An action entry is NaN or infinite (with `NonFiniteActions::Error`).
+    #[error("action {index} of environment {env} is not finite: {value}")]
+    NonFiniteAction {
+        /// Environment index.
+        env: usize,
+        /// Index within the environment's joint action.
+        index: usize,
+        /// The value.
+        value: f32,
+    },
     /// A thread pool could not be built.
     #[error("thread pool: {0}")]
     ThreadPool(String),

@@ -253,3 +253,36 @@ fn spring_strength_follows_the_force_level() {
     assert!((half / full - 0.5).abs() < 1e-5, "{half} vs {full}");
     assert!((force_at(0.5, false) - full).abs() < 1e-4 * full);
 }
+
+#[test]
+fn non_finite_actions_are_counted_or_refused() {
+    let mut cfg = short_episodes(2);
+    let (mut env, mut out) = started(cfg.clone());
+    let mut a = vec![0.0f32; 2 * 29];
+    a[29 + 3] = f32::NAN;
+    a[29 + 4] = f32::INFINITY;
+    env.step(&a, &mut out).unwrap();
+    assert_eq!(env.non_finite_action_counts(), vec![0, 2]);
+    for _ in 0..4 {
+        env.step(&[0.0; 2 * 29], &mut out).unwrap();
+    }
+    // Both episodes ended: the metric averages 0 and 2.
+    let k = metric_index("non_finite_actions");
+    assert_eq!(out.metric_counts[k], 2);
+    assert_eq!(out.metric_sums[k], 2.0);
+    // With the error policy the step is refused and nothing moves.
+    cfg.non_finite_actions = hafo::env::NonFiniteActions::Error;
+    let (mut env, mut out) = started(cfg);
+    let before = env.robot_state(1).unwrap().0.to_vec();
+    let err = env.step(&a, &mut out).unwrap_err();
+    assert!(matches!(
+        err,
+        hafo::HafoError::NonFiniteAction {
+            env: 1,
+            index: 3,
+            ..
+        }
+    ));
+    assert_eq!(env.robot_state(1).unwrap().0, before.as_slice());
+    assert_eq!(env.episode_time(1).unwrap(), 0.0);
+}

@@ -64,6 +64,21 @@ pub struct HafoEnvConfig {
     pub penalty_curriculum: PenaltyCurriculumConfig,
     /// Contact-solver budget of the physics step.
     pub solver: SolverBudget,
+    /// What a NaN or infinite action does.
+    pub non_finite_actions: NonFiniteActions,
+}
+
+/// What [`HafoG1Env`](super::HafoG1Env) does with a NaN or infinite action entry.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum NonFiniteActions {
+    /// Replace it by 0, count it per environment (`non_finite_actions` episode metric,
+    /// `HafoG1Env::non_finite_action_counts`) and warn once on stderr.
+    #[default]
+    CountAndZero,
+    /// Refuse the whole step with [`HafoError::NonFiniteAction`](crate::HafoError::NonFiniteAction), leaving every
+    /// environment unchanged.
+    Error,
 }
 
 /// Iteration budget of the contact solver (hafo-dynamics' PGS with its exact active-set step). Training
@@ -119,6 +134,7 @@ impl Default for HafoEnvConfig {
             rewards: RewardConfig::default().with_spring_zero_epsilon(SPRING_ON_THRESHOLD_N),
             penalty_curriculum: PenaltyCurriculumConfig::default(),
             solver: SolverBudget::default(),
+            non_finite_actions: NonFiniteActions::default(),
         }
     }
 }

@@ -67,8 +67,8 @@ use hafo_rewards::{PenaltyCurriculum, RewardModel, RewardTerm, TermValues};
 use rayon::prelude::*;
 
 pub use config::{
-    CommandConfig, ForceSetup, HafoEnvConfig, ImitationConfig, ImitationMode, ObsScales,
-    RandomizationConfig, ReferenceConfig, ResetConfig, SolverBudget, TerminationConfig,
+    CommandConfig, ForceSetup, HafoEnvConfig, ImitationConfig, ImitationMode, NonFiniteActions,
+    ObsScales, RandomizationConfig, ReferenceConfig, ResetConfig, SolverBudget, TerminationConfig,
     SPRING_ON_THRESHOLD_N,
 };
 pub use robot::{RobotLayout, NUM_JOINTS, NUM_LOWER, NUM_UPPER};
@@ -112,7 +112,7 @@ pub const ACTOR_OBS_DIM: usize = 111;
 pub const CRITIC_OBS_DIM: usize = 123;
 
 /// Names of the per-episode metrics before the per-term breakdown, in [`EnvSpec::episode_metrics`] order.
-pub const EPISODE_METRICS: [&str; 9] = [
+pub const EPISODE_METRICS: [&str; 10] = [
     "episode_length",
     "episode_reward_lower",
     "episode_reward_upper",
@@ -122,6 +122,7 @@ pub const EPISODE_METRICS: [&str; 9] = [
     "alpha",
     "penalty_scale",
     "fell",
+    "non_finite_actions",
 ];
 
 /// Every episode metric: [`EPISODE_METRICS`], then `rew/<term>` for each reward term (its weighted sum over the
@@ -159,6 +160,7 @@ pub struct HafoG1Env {
     sim_errors: u64,
     last_failure: Option<String>,
     first_reset: bool,
+    warned_non_finite: bool,
 }
 
 impl std::fmt::Debug for HafoG1Env {
@@ -292,6 +294,7 @@ impl HafoG1Env {
             sim_errors: 0,
             last_failure: None,
             first_reset: true,
+            warned_non_finite: false,
         })
     }
 
@@ -329,6 +332,13 @@ impl HafoG1Env {
     #[must_use]
     pub fn sim_error_count(&self) -> u64 {
         self.sim_errors
+    }
+
+    /// Non-finite action entries replaced by 0 per environment since it was built (with
+    /// [`NonFiniteActions::CountAndZero`]).
+    #[must_use]
+    pub fn non_finite_action_counts(&self) -> Vec<u64> {
+        self.envs.iter().map(|e| e.non_finite_total).collect()
     }
 
     /// Message of the most recent failure, if any.
@@ -638,6 +648,23 @@ impl VecEnv for HafoG1Env {
                 expected: n * NUM_JOINTS,
             });
         }
+        if let Some((k, &value)) = actions.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+            let (env, index) = (k / NUM_JOINTS, k % NUM_JOINTS);
+            match self.cfg.non_finite_actions {
+                config::NonFiniteActions::Error => {
+                    return Err(HafoError::NonFiniteAction { env, index, value });
+                }
+                config::NonFiniteActions::CountAndZero => {
+                    if !self.warned_non_finite {
+                        self.warned_non_finite = true;
+                        eprintln!(
+                            "warning: action {index} of environment {env} is {value}; non-finite actions are \
+                             replaced by 0 and counted (metric non_finite_actions; warned once)"
+                        );
+                    }
+                }
+            }
+        }
         let ctx = Context {
             cfg: &self.cfg,
             layout: &self.layout,
@@ -675,6 +702,7 @@ impl VecEnv for HafoG1Env {
                     e.alpha_level,
                     self.penalty.scale(),
                     if e.time_out { 0.0 } else { 1.0 },
+                    e.non_finite_episode as f64,
                 ];
                 let terms = e.term_sums.0.iter().map(|v| v / seconds);
                 for (k, v) in head.into_iter().chain(terms).enumerate() {

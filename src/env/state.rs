@@ -83,6 +83,10 @@ pub(crate) struct EnvState {
     pub episode_reward: (f64, f64),
     /// Summed weighted value of every reward term over the current episode.
     pub term_sums: TermValues,
+    /// Non-finite action entries replaced by 0 this episode.
+    pub non_finite_episode: u64,
+    /// ... since the environment was built.
+    pub non_finite_total: u64,
     reward_out: RewardOutput,
     // Step outcome.
     /// The last step ended the episode.
@@ -141,6 +145,8 @@ pub(crate) struct EnvSnapshot {
     last_reward: (f64, f64),
     episode_reward: (f64, f64),
     term_sums: TermValues,
+    non_finite_episode: u64,
+    non_finite_total: u64,
     done: bool,
     time_out: bool,
     failed: bool,
@@ -234,6 +240,8 @@ impl EnvState {
             last_reward: (0.0, 0.0),
             episode_reward: (0.0, 0.0),
             term_sums: TermValues::default(),
+            non_finite_episode: 0,
+            non_finite_total: 0,
             reward_out: RewardOutput::default(),
             done: false,
             time_out: false,
@@ -337,6 +345,8 @@ impl EnvState {
             last_reward: self.last_reward,
             episode_reward: self.episode_reward,
             term_sums: self.term_sums,
+            non_finite_episode: self.non_finite_episode,
+            non_finite_total: self.non_finite_total,
             done: self.done,
             time_out: self.time_out,
             failed: self.failed,
@@ -399,6 +409,8 @@ impl EnvState {
         self.last_reward = s.last_reward;
         self.episode_reward = s.episode_reward;
         self.term_sums = s.term_sums;
+        self.non_finite_episode = s.non_finite_episode;
+        self.non_finite_total = s.non_finite_total;
         self.done = s.done;
         self.time_out = s.time_out;
         self.failed = s.failed;
@@ -507,6 +519,7 @@ impl EnvState {
         }
         self.episode_reward = (0.0, 0.0);
         self.term_sums = TermValues::default();
+        self.non_finite_episode = 0;
     }
 
     /// Computes the forces of this policy step and writes them into the simulation (spring and hand loads as
@@ -641,13 +654,16 @@ impl EnvState {
         let dt = cfg.policy_dt();
         self.failed = false;
         self.failure = None;
-        // Clip the actions (a non-finite action becomes 0); a delayed environment acts on the previous ones.
+        // Clip the actions (a non-finite action becomes 0 and is counted); a delayed environment acts on the
+        // previous ones.
         self.last_actions = self.actions;
         for (a, &x) in self.actions.iter_mut().zip(actions) {
             let x = f64::from(x);
             *a = if x.is_finite() {
                 x.clamp(-cfg.action_clip, cfg.action_clip)
             } else {
+                self.non_finite_episode += 1;
+                self.non_finite_total += 1;
                 0.0
             };
         }
