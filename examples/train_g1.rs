@@ -3,7 +3,7 @@
 //!
 //! `cargo run --release --example train_g1 [-- --preset cpu|paper --minutes M --iterations N --envs N --seed S
 //! --threads K --out DIR --resume CKPT --hidden 256,128,64 --epochs E --mini-batches B --steps T --lr LR
-//! --eval-envs N --no-eval]`
+//! --entropy C[,C_upper] --eval-envs N --no-eval]`
 //!
 //! Defaults: the `cpu` preset (docs/reproducing.md), 60 minutes of wall time, outputs in `runs/train_g1`
 //! (`metrics.csv`, checkpoints, `policy.safetensors` + `policy.json`, `policy.onnx` and one ONNX model per
@@ -37,13 +37,14 @@ struct Args {
     mini_batches: Option<usize>,
     steps: Option<usize>,
     lr: Option<f64>,
+    entropy: Option<Vec<f64>>,
     eval_envs: usize,
     eval: bool,
 }
 
 const FLAGS: &str =
     "--preset --minutes --iterations --envs --seed --threads --out --resume --hidden --epochs \
-                     --mini-batches --steps --lr --eval-envs --no-eval";
+                     --mini-batches --steps --lr --entropy --eval-envs --no-eval";
 
 /// Parses `--flag value` pairs; unknown flags and bad values are errors.
 fn parse_args() -> Result<Args, String> {
@@ -61,6 +62,7 @@ fn parse_args() -> Result<Args, String> {
         mini_batches: None,
         steps: None,
         lr: None,
+        entropy: None,
         eval_envs: 16,
         eval: true,
     };
@@ -109,6 +111,18 @@ fn parse_args() -> Result<Args, String> {
             "--mini-batches" => a.mini_batches = Some(int(&value)?),
             "--steps" => a.steps = Some(int(&value)?),
             "--lr" => a.lr = Some(real(&value)?),
+            "--entropy" => {
+                let e = value
+                    .split(',')
+                    .map(|v| {
+                        v.parse::<f64>()
+                            .ok()
+                            .filter(|x| x.is_finite() && *x >= 0.0)
+                            .ok_or_else(|| format!("--entropy {v}: need numbers >= 0"))
+                    })
+                    .collect::<Result<Vec<_>, _>>()?;
+                a.entropy = Some(e);
+            }
             "--eval-envs" => a.eval_envs = int(&value)?,
             other => return Err(format!("unknown flag {other} (use {FLAGS})")),
         }
@@ -158,6 +172,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     if let Some(lr) = args.lr {
         ppo.learning_rate = lr;
+    }
+    if let Some(e) = &args.entropy {
+        // One value for every agent, or one per agent (lower body, upper body).
+        if e.len() == 1 {
+            ppo.entropy_coef = e[0];
+        } else {
+            ppo.agent_entropy_coefs = e.clone();
+        }
     }
     std::fs::write(
         args.out.join("env_config.json"),

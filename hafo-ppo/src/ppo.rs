@@ -50,6 +50,10 @@ pub struct PpoConfig {
     pub use_clipped_value_loss: bool,
     /// Entropy bonus coefficient.
     pub entropy_coef: f64,
+    /// Per-agent entropy coefficients, in agent order, overriding `entropy_coef` (empty: every agent uses
+    /// `entropy_coef`). An agent whose return is dominated by another agent's doing (HAFO's upper body, whose
+    /// episodes end when the legs fail) may need a smaller one, or its σ drifts up.
+    pub agent_entropy_coefs: Vec<f64>,
     /// Initial learning rate of every network.
     pub learning_rate: f64,
     /// Gradient-norm clip per network.
@@ -88,6 +92,7 @@ impl Default for PpoConfig {
             value_loss_coef: 1.0,
             use_clipped_value_loss: true,
             entropy_coef: 0.01,
+            agent_entropy_coefs: Vec::new(),
             learning_rate: 1e-3,
             max_grad_norm: 1.0,
             schedule: LrSchedule::Adaptive,
@@ -146,7 +151,13 @@ impl PpoConfig {
         for (field, v) in [
             ("value_loss_coef", self.value_loss_coef),
             ("entropy_coef", self.entropy_coef),
-        ] {
+        ]
+        .into_iter()
+        .chain(
+            self.agent_entropy_coefs
+                .iter()
+                .map(|&v| ("agent_entropy_coefs", v)),
+        ) {
             if !(v.is_finite() && v >= 0.0) {
                 return bad(field, v, "must be finite and non-negative");
             }
@@ -467,7 +478,10 @@ impl Agent {
                 advantages: &m.advantages[..b],
             },
             cfg.clip_param,
-            cfg.entropy_coef,
+            cfg.agent_entropy_coefs
+                .get(self.index)
+                .copied()
+                .unwrap_or(cfg.entropy_coef),
             &mut m.log_prob[..b],
             &mut m.d_mean[..b * a],
             &mut m.d_std,
@@ -1003,4 +1017,25 @@ pub(crate) fn push_normalizer(prefix: &str, norm: &Normalizer, out: &mut Vec<Ten
         shape: vec![],
         data: crate::tensors::TensorData::I64(vec![norm.count as i64]),
     });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn per_agent_entropy_coefficients_are_validated() {
+        let ok = PpoConfig {
+            agent_entropy_coefs: vec![0.01, 0.0],
+            ..PpoConfig::default()
+        };
+        assert!(ok.validate().is_ok());
+        for bad in [f64::NAN, -0.1, f64::INFINITY] {
+            let cfg = PpoConfig {
+                agent_entropy_coefs: vec![0.01, bad],
+                ..PpoConfig::default()
+            };
+            assert!(cfg.validate().is_err(), "{bad}");
+        }
+    }
 }
