@@ -25,9 +25,10 @@ pub enum Preset {
     /// coefficient 1, entropy 0.01, AdamW weight decay 0.01, gradient clip 1; FALCON's 4096 environments and
     /// initial σ 0.8 / 0.6.
     Paper,
-    /// What learns fastest per wall-clock second on a 2-core CPU (docs/reproducing.md lists every deviation
-    /// from [`Preset::Paper`] with its measured effect): smaller networks, fewer environments, observation
-    /// normalisation.
+    /// Meant to learn fastest per wall-clock second on a 2-core CPU (docs/reproducing.md lists every deviation
+    /// from [`Preset::Paper`] with what was measured): networks [256, 128, 64], 1024 environments, observation
+    /// normalisation, force-level and α steps of +0.05 / −0.1 per episode, a penalty-curriculum horizon scaled to
+    /// the environment count.
     Cpu,
 }
 
