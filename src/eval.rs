@@ -576,6 +576,7 @@ pub fn suspension(
     let base = cfg.env.forces.clone();
     let eps = run_episodes(controller, cfg, &scenarios, |e| {
         e.forces.spring_enabled = true;
+        e.forces.spring_episode_probability = 1.0;
         e.forces.spring = base.spring;
         e.forces.suspension = base.suspension;
         e.forces.activation.on_fraction = (1.0, 1.0);

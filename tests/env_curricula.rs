@@ -157,6 +157,7 @@ fn term_breakdown_adds_up_to_the_episode_rewards() {
 fn re_engaged_spring_starts_above_the_current_pelvis() {
     let mut cfg = quiet(1);
     cfg.forces.spring_enabled = true;
+    cfg.forces.spring_episode_probability = 1.0;
     // Gate: on for 0.1 s, off for 0.1 s, no drop-outs; a lift of 0.2 m over 1 s from the start of each schedule.
     cfg.forces.activation = ActivationConfig {
         period_s: (0.2, 0.2),
@@ -215,9 +216,22 @@ fn re_engaged_spring_starts_above_the_current_pelvis() {
 
 #[test]
 fn spring_strength_follows_the_force_level() {
-    let force_at = |level: f64, scales: bool| {
+    let force_at = |level: f64, scales: bool| force_with(level, scales, 1.0);
+    let full = force_at(1.0, true);
+    assert!(full > 20.0, "{full}");
+    let half = force_at(0.5, true);
+    assert!((half / full - 0.5).abs() < 1e-5, "{half} vs {full}");
+    assert!((force_at(0.5, false) - full).abs() < 1e-4 * full);
+    // Episodes without the spring (probability 0) feel nothing.
+    assert_eq!(force_with(1.0, false, 0.0), 0.0);
+}
+
+/// The spring force after one step of a robot moving sideways at 0.5 m/s, at force level `level`.
+fn force_with(level: f64, scales: bool, probability: f64) -> f64 {
+    {
         let mut cfg = quiet(1);
         cfg.forces.spring_enabled = true;
+        cfg.forces.spring_episode_probability = probability;
         cfg.forces.spring_scales_with_level = scales;
         cfg.forces.activation = ActivationConfig {
             period_s: (10.0, 10.0),
@@ -246,12 +260,7 @@ fn spring_strength_follows_the_force_level() {
             .map(|x| x * x)
             .sum::<f64>()
             .sqrt()
-    };
-    let full = force_at(1.0, true);
-    assert!(full > 20.0, "{full}");
-    let half = force_at(0.5, true);
-    assert!((half / full - 0.5).abs() < 1e-5, "{half} vs {full}");
-    assert!((force_at(0.5, false) - full).abs() < 1e-4 * full);
+    }
 }
 
 #[test]

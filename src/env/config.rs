@@ -325,11 +325,15 @@ pub struct ForceSetup {
     /// Spring-damper gains (hafo-forces defaults: 200 N/m, 100 N·s/m).
     pub spring: SpringDamperConfig,
     /// Scale the spring-damper's force by the environment's force level too (not only the lift height), so a
-    /// low level trains without a strong tether. Without it the 200 N/m, 100 N·s/m spring anchored at the pelvis
-    /// holds a robot up from the first episode, the policy learns to lean on it (on for 70-95 % of the steps),
-    /// and it falls within about a second once the spring is gone. Our choice; HAFO publishes no spring
-    /// schedule.
+    /// low level trains without a strong tether (off by default: measured, learning then did not start within
+    /// 23 minutes; docs/reproducing.md). With the spring in every episode at full strength, the 200 N/m,
+    /// 100 N·s/m spring anchored at the pelvis holds the robot up, the policy learns to lean on it, and it falls
+    /// within about a second once the spring is gone: hence [`ForceSetup::spring_episode_probability`].
     pub spring_scales_with_level: bool,
+    /// Probability that an episode has the spring at all (drawn at every reset); the others train balance
+    /// without it. 1: every episode (the gate still switches it on and off). Our choice; HAFO randomises the
+    /// force timing without numbers.
+    pub spring_episode_probability: f64,
     /// Suspension schedule ranges; the lift height is scaled by the curriculum level.
     pub suspension: SuspensionRanges,
     /// On/off gate of the spring.
@@ -351,7 +355,8 @@ impl Default for ForceSetup {
         Self {
             spring_enabled: true,
             spring: SpringDamperConfig::default(),
-            spring_scales_with_level: true,
+            spring_scales_with_level: false,
+            spring_episode_probability: 0.5,
             suspension: SuspensionRanges::default(),
             activation: ActivationConfig::default(),
             hand_loads_enabled: true,
@@ -560,6 +565,10 @@ impl HafoEnvConfig {
                 "must be finite",
             ));
         }
+        check_prob(
+            "forces.spring_episode_probability",
+            self.forces.spring_episode_probability,
+        )?;
         check_range("reset.lower_dof_scale", self.reset.lower_dof_scale, 0.0)?;
         check_nonneg("reset.root_velocity", self.reset.root_velocity)?;
         let d = &self.randomization;

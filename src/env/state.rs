@@ -65,6 +65,8 @@ pub(crate) struct EnvState {
     activation: Activation,
     /// The activation gate was on at the last policy step.
     spring_gate_on: bool,
+    /// This episode has the spring (drawn at reset with `spring_episode_probability`).
+    spring_this_episode: bool,
     hands: HandLoads,
     push: VelocityPush,
     spring_force: Vector3<f64>,
@@ -134,6 +136,7 @@ pub(crate) struct EnvSnapshot {
     schedule_t: f64,
     activation: Activation,
     spring_gate_on: bool,
+    spring_this_episode: bool,
     hands: HandLoads,
     push: VelocityPush,
     spring_force: Vector3<f64>,
@@ -228,6 +231,7 @@ impl EnvState {
             schedule_t: 0.0,
             activation: Activation::new(f.activation, seed(3))?,
             spring_gate_on: false,
+            spring_this_episode: true,
             hands: HandLoads::new(f.hand_loads, 2, seed(4))?,
             push: VelocityPush::new(f.push, seed(5))?,
             spring_force: Vector3::zeros(),
@@ -334,6 +338,7 @@ impl EnvState {
             schedule_t: self.schedule_t,
             activation: self.activation.clone(),
             spring_gate_on: self.spring_gate_on,
+            spring_this_episode: self.spring_this_episode,
             hands: self.hands.clone(),
             push: self.push.clone(),
             spring_force: self.spring_force,
@@ -398,6 +403,7 @@ impl EnvState {
         self.schedule_t = s.schedule_t;
         self.activation = s.activation;
         self.spring_gate_on = s.spring_gate_on;
+        self.spring_this_episode = s.spring_this_episode;
         self.hands = s.hands;
         self.push = s.push;
         self.spring_force = s.spring_force;
@@ -501,6 +507,8 @@ impl EnvState {
         self.level = level;
         self.alpha_level = alpha;
         self.spring_gate_on = false;
+        let p = cfg.forces.spring_episode_probability;
+        self.spring_this_episode = p >= 1.0 || (p > 0.0 && self.rng.random_bool(p));
         self.hands.reset();
         self.activation.reset();
         self.push.reset();
@@ -534,7 +542,7 @@ impl EnvState {
         // that moved while the spring was off is never yanked back to an old anchor.
         self.spring_force = Vector3::zeros();
         let mut pelvis_wrench = Wrench::zero(pelvis.position);
-        if f.spring_enabled {
+        if f.spring_enabled && self.spring_this_episode {
             let gain = self.activation.step(dt)?;
             let engaged = gain > 0.0 && !self.spring_gate_on;
             self.spring_gate_on = gain > 0.0;
