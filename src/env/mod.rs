@@ -498,6 +498,27 @@ impl HafoG1Env {
         }
     }
 
+    /// Resets every environment (`all`) or the finished ones at their curriculum levels, then observes all, in
+    /// parallel.
+    fn reset_and_observe(&mut self, all: bool, random_len: bool) {
+        let (levels, alphas) = (self.curriculum.levels(), self.imitation.levels());
+        let ctx = Context {
+            cfg: &self.cfg,
+            layout: &self.layout,
+            rewards: &self.rewards,
+            term_factors: &self.term_factors,
+        };
+        let envs = &mut self.envs;
+        Self::install(&self.pool, || {
+            envs.par_iter_mut().for_each(|e| {
+                if all || e.done {
+                    e.reset(&ctx, levels[e.index], alphas[e.index], random_len);
+                }
+                e.observe(&ctx);
+            });
+        });
+    }
+
     /// Copies every environment's observations into the trainer's buffers.
     fn write_obs(&self, out: &mut StepBuffers) {
         for (i, e) in self.envs.iter().enumerate() {
@@ -616,21 +637,7 @@ impl VecEnv for HafoG1Env {
         self.check_buffers(out)?;
         let random_len = self.first_reset && self.cfg.random_initial_episode_length;
         self.first_reset = false;
-        let levels = self.curriculum.levels().to_vec();
-        let alphas = self.imitation.levels().to_vec();
-        let ctx = Context {
-            cfg: &self.cfg,
-            layout: &self.layout,
-            rewards: &self.rewards,
-            term_factors: &self.term_factors,
-        };
-        let envs = &mut self.envs;
-        Self::install(&self.pool, || {
-            envs.par_iter_mut().for_each(|e| {
-                e.reset(&ctx, levels[e.index], alphas[e.index], random_len);
-                e.observe(&ctx);
-            });
-        });
+        self.reset_and_observe(true, random_len);
         self.write_obs(out);
         out.rewards.iter_mut().for_each(|r| r.fill(0.0));
         out.dones.fill(false);
@@ -717,23 +724,7 @@ impl VecEnv for HafoG1Env {
         self.penalty.on_episodes_end(&ended)?;
         self.term_factors = self.penalty.multipliers();
         // Reset the finished environments and observe all.
-        let levels = self.curriculum.levels().to_vec();
-        let alphas = self.imitation.levels().to_vec();
-        let ctx = Context {
-            cfg: &self.cfg,
-            layout: &self.layout,
-            rewards: &self.rewards,
-            term_factors: &self.term_factors,
-        };
-        let envs = &mut self.envs;
-        Self::install(&self.pool, || {
-            envs.par_iter_mut().for_each(|e| {
-                if e.done {
-                    e.reset(&ctx, levels[e.index], alphas[e.index], false);
-                }
-                e.observe(&ctx);
-            });
-        });
+        self.reset_and_observe(false, false);
         self.write_obs(out);
         Ok(())
     }
