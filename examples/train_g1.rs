@@ -3,7 +3,7 @@
 //!
 //! `cargo run --release --example train_g1 [-- --preset cpu|paper --minutes M --iterations N --envs N --seed S
 //! --threads K --out DIR --resume CKPT --hidden 256,128,64 --epochs E --mini-batches B --steps T --lr LR
-//! --entropy C[,C_upper] --eval-envs N --no-eval]`
+//! --entropy C[,C_upper] --init-std S[,S_upper] --solver SWEEPS[,TOL] --eval-envs N --no-eval]`
 //!
 //! Defaults: the `cpu` preset (docs/reproducing.md), 60 minutes of wall time, outputs in `runs/train_g1`
 //! (`metrics.csv`, checkpoints, `policy.safetensors` + `policy.json`, `policy.onnx` and one ONNX model per
@@ -38,13 +38,15 @@ struct Args {
     steps: Option<usize>,
     lr: Option<f64>,
     entropy: Option<Vec<f64>>,
+    init_std: Option<Vec<f64>>,
+    solver: Option<(usize, Option<f64>)>,
     eval_envs: usize,
     eval: bool,
 }
 
 const FLAGS: &str =
     "--preset --minutes --iterations --envs --seed --threads --out --resume --hidden --epochs \
-                     --mini-batches --steps --lr --entropy --eval-envs --no-eval";
+                     --mini-batches --steps --lr --entropy --init-std --solver --eval-envs --no-eval";
 
 /// Parses `--flag value` pairs; unknown flags and bad values are errors.
 fn parse_args() -> Result<Args, String> {
@@ -63,6 +65,8 @@ fn parse_args() -> Result<Args, String> {
         steps: None,
         lr: None,
         entropy: None,
+        init_std: None,
+        solver: None,
         eval_envs: 16,
         eval: true,
     };
@@ -123,6 +127,16 @@ fn parse_args() -> Result<Args, String> {
                     .collect::<Result<Vec<_>, _>>()?;
                 a.entropy = Some(e);
             }
+            "--init-std" => {
+                let e = value.split(',').map(real).collect::<Result<Vec<_>, _>>()?;
+                a.init_std = Some(e);
+            }
+            "--solver" => {
+                let mut parts = value.split(',');
+                let sweeps = int(parts.next().unwrap_or_default())?;
+                let tol = parts.next().map(real).transpose()?;
+                a.solver = Some((sweeps, tol));
+            }
             "--eval-envs" => a.eval_envs = int(&value)?,
             other => return Err(format!("unknown flag {other} (use {FLAGS})")),
         }
@@ -158,6 +172,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         for a in &mut cfg.train.agents {
             a.actor_hidden = h.clone();
             a.critic_hidden = h.clone();
+        }
+    }
+    if let Some(s) = &args.init_std {
+        // One value for every agent, or one per agent (lower body, upper body).
+        for (k, a) in cfg.train.agents.iter_mut().enumerate() {
+            a.init_std = s[k.min(s.len() - 1)] as f32;
+        }
+    }
+    if let Some((sweeps, tol)) = args.solver {
+        cfg.env.solver.max_sweeps = sweeps;
+        if let Some(t) = tol {
+            cfg.env.solver.tol = t;
         }
     }
     let ppo = &mut cfg.train.ppo;

@@ -83,15 +83,15 @@ impl Preset {
         };
         if self == Self::Cpu {
             // A CPU run sees ~20x fewer episodes per environment than FALCON's GPU runs: the force level and α
-            // climb +0.05 per long episode and fall −0.1 per short one, so a level settles where about two
-            // episodes in three are long (FALCON's +0.02/−0.02 settles at one in two, and its α rule's
-            // +0.05/−0.01 at one in six); the penalty scale's running length averages over as many episodes per
-            // environment as FALCON's (10 000 of 4096 environments) and moves 3x faster per call.
+            // climb +0.05 per long episode and fall −0.05 per short one, so a level settles where about one
+            // episode in two is long (FALCON's force rule, +0.02/−0.02, settles there too, 2.5x slower; its α
+            // rule's +0.05/−0.01 at one in six); the penalty scale's running length averages over as many episodes
+            // per environment as FALCON's (10 000 of 4096 environments) and moves 3x faster per call.
             let rule = hafo_forces::CurriculumRule::Threshold {
                 raise_above: 210.0,
                 lower_below: 200.0,
                 raise_step: 0.05,
-                lower_step: 0.1,
+                lower_step: 0.05,
             };
             env.forces.curriculum.rule = rule;
             env.imitation.curriculum.rule = rule;
@@ -99,6 +99,12 @@ impl Preset {
             pc.ema_horizon = (pc.ema_horizon * num_envs as f64 / 4096.0).max(1.0);
             pc.up_rate = 3e-4;
             pc.down_rate = 3e-4;
+            // The paper's ω_xy weight (−1.0) is 20x FALCON's (−0.05); unscaled it was the largest term of the
+            // lower body's return while the robot still fell (−12 per second), so it joins the scaled terms.
+            pc.terms.push(hafo_rewards::RewardTerm::HorizontalAngVel);
+            // Stop the contact sweeps at a force change of 1e-3 of the largest force (0.3 N standing) instead
+            // of 1e-4: 86 % of the solves then converge (49 % before) and the env steps 28 % faster.
+            env.solver.tol = 1e-3;
         }
         let (hidden, ppo) = match self {
             Self::Paper => (vec![512, 256, 128], PpoConfig::default()),
@@ -106,6 +112,9 @@ impl Preset {
                 vec![256, 128, 64],
                 PpoConfig {
                     obs_normalization: true,
+                    // The upper body's σ grew 0.6 -> 0.9 in 300 iterations with the paper's 0.01 (its return
+                    // is an exp of the tracking error, flat at small σ); 0.001 holds it.
+                    agent_entropy_coefs: vec![0.01, 0.001],
                     ..PpoConfig::default()
                 },
             ),
@@ -115,9 +124,11 @@ impl Preset {
             critic_hidden: hidden,
             ..NetworkConfig::default()
         };
-        // FALCON's initial action σ per agent: 0.8 for the lower body, 0.6 for the upper body.
+        // FALCON's initial action σ per agent: 0.8 for the lower body, 0.6 for the upper body. On the CPU the
+        // lower body starts at 0.5: with 0.8 it spent its first 150 iterations bringing σ down to 0.45
+        // while every episode fell at about 1 s.
         let lower = NetworkConfig {
-            init_std: 0.8,
+            init_std: if self == Self::Cpu { 0.5 } else { 0.8 },
             ..net.clone()
         };
         let upper = NetworkConfig {
