@@ -7,7 +7,7 @@
 //!
 //! Defaults: the `cpu` preset (docs/reproducing.md), 60 minutes of wall time, outputs in `runs/train_g1`
 //! (`metrics.csv`, checkpoints, `policy.safetensors` + `policy.json`, `policy.onnx` and one ONNX model per
-//! agent, `env_config.json`, `train_config.json`). The run stops at whichever of `--minutes` and `--iterations` comes first, or on
+//! agent, `deploy.json` for deployment harnesses, `env_config.json`, `train_config.json`). The run stops at whichever of `--minutes` and `--iterations` comes first, or on
 //! Ctrl-C; in every case the final checkpoint and the export are written. A progress bar is shown when stdout is a
 //! terminal, plain lines otherwise. `--resume` continues a checkpoint bit for bit (same flags).
 
@@ -293,10 +293,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         b.finish();
     }
     // ONNX beside the safetensors export: the joint policy and one model per agent.
+    let deploy = hafo::deploy::DeploySpec::new(&cfg.env)?;
+    deploy.write(&args.out.join("deploy.json"))?;
     let onnx = hafo::deploy::export_onnx(
         &args.out.join("policy.json"),
         &args.out,
-        vec![("env_config".into(), serde_json::to_string(&cfg.env)?)],
+        vec![
+            ("env_config".into(), serde_json::to_string(&cfg.env)?),
+            ("deploy".into(), serde_json::to_string(&deploy)?),
+        ],
     )?;
     println!(
         "onnx: {}",

@@ -1,0 +1,397 @@
+#!/usr/bin/env python3
+"""Runs a hafo policy (``policy.onnx``) on the G1 in MuJoCo: the sim2sim check of ``evaluate_g1``.
+
+The harness rebuilds, in MuJoCo, the pipeline of ``hafo::env::HafoG1Env`` as the evaluation protocols of
+``hafo::eval`` run it (forces of the training curriculum off, no domain randomisation, a fixed random velocity
+command per episode, the arms on a random sum-of-sinusoids reference at α = 1):
+
+* observations: base angular velocity (pelvis frame) × ang_vel_scale, projected gravity, the command
+  (vx, vy, yaw rate, stand flag), the arm reference, joint positions minus default, joint velocities ×
+  dof_vel_scale, the previous clipped actions, each entry clipped to ± observation_clip;
+* actions: clipped, then PD targets default + scale · a (legs, waist) and ref + clamp(scale · a, ±Δ) (arms);
+  the PD law tau = kp (target − q) − kd q̇, clipped to the torque limit, is evaluated at every physics step,
+  ``decimation`` physics steps per policy step;
+* a fall: |g_x| or |g_y| above max_gravity_xy, or the pelvis below min_base_height.
+
+Everything robot-specific comes from ``deploy.json`` (written by ``train_g1`` beside ``policy.onnx``) and
+``env_config.json``; the robot itself from an MJCF: ours (``cargo run --release --example export_mjcf``) or
+a user's (Unitree's ``g1_29dof_rev_1_0.xml``), joints mapped by name (``x`` or ``x_joint``).
+
+Protocols (``--protocol``): ``hand-loads`` (Table 1: a constant downward force of 10, 30, 50 N on each rubber
+hand), ``none`` (no external force). Each prints one line per case in ``evaluate_g1``'s format:
+``table1 hand_force_10N e_upper_rad=.. e_vel=.. delta_a=.. fell=.. fall_time_s=.. episodes=..``.
+
+    python python/sim2sim_mujoco.py --policy policies/g1_hafo/policy.onnx --mjcf runs/g1.xml \
+        --protocol hand-loads [--envs 16] [--seconds 10] [--zero-actions]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+
+import numpy as np
+
+
+def fail(msg: str) -> None:
+    print(f"sim2sim_mujoco: {msg}", file=sys.stderr)
+    sys.exit(2)
+
+
+try:
+    import mujoco
+except ImportError as e:  # pragma: no cover - a missing install is a clear error, not a crash
+    fail(f"cannot import mujoco ({e}); pip install -r python/requirements.txt")
+
+
+def load_mjcf(path: str):
+    """Loads an MJCF; when its mesh files are missing (Unitree's files ship without their STL meshes), retries with
+    the mesh assets and mesh geoms removed, and says how many of those geoms could have collided."""
+    try:
+        return mujoco.MjModel.from_xml_path(path)
+    except Exception as e:  # noqa: BLE001 - MuJoCo raises plain ValueErrors
+        first = e
+    import xml.etree.ElementTree as ET
+
+    try:
+        tree = ET.parse(path)
+    except (OSError, ET.ParseError) as e:
+        fail(f"cannot load MJCF {path}: {first}; not readable as XML either: {e}")
+    root = tree.getroot()
+    removed = colliding = 0
+    for parent in root.iter():
+        for child in list(parent):
+            if child.tag == "mesh" and parent.tag == "asset":
+                parent.remove(child)
+            elif child.tag == "geom" and (child.get("type") == "mesh" or child.get("mesh")):
+                removed += 1
+                if child.get("contype", "1") != "0" or child.get("conaffinity", "1") != "0":
+                    colliding += 1
+                parent.remove(child)
+    if removed == 0:
+        fail(f"cannot load MJCF {path}: {first}")
+    try:
+        model = mujoco.MjModel.from_xml_string(ET.tostring(root, encoding="unicode"))
+    except Exception as e:  # noqa: BLE001
+        fail(f"cannot load MJCF {path}: {first}; without its meshes: {e}")
+    print(f"# note: {path}: mesh files missing ({first}); removed {removed} mesh geoms, "
+          f"{colliding} of which could collide")
+    return model
+
+
+class Robot:
+    """The MJCF model and the index maps from the policy's joint order into MuJoCo's arrays."""
+
+    def __init__(self, mjcf: str, spec: dict, sim_dt: float):
+        self.model = load_mjcf(mjcf)
+        m = self.model
+        m.opt.timestep = sim_dt
+        names = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j): j for j in range(m.njnt)}
+        self.qadr, self.vadr = [], []
+        for n in spec["joint_names"]:
+            cands = [n, n + "_joint", n.removesuffix("_joint")]
+            j = next((names[c] for c in cands if c in names), None)
+            if j is None:
+                fail(f"joint {n} of the policy is not in {mjcf}")
+            if m.jnt_type[j] != mujoco.mjtJoint.mjJNT_HINGE:
+                fail(f"joint {n} in {mjcf} is not a hinge")
+            self.qadr.append(int(m.jnt_qposadr[j]))
+            self.vadr.append(int(m.jnt_dofadr[j]))
+        self.qadr = np.array(self.qadr)
+        self.vadr = np.array(self.vadr)
+        free = [j for j in range(m.njnt) if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE]
+        if len(free) != 1:
+            fail(f"{mjcf} must have exactly one free joint (the pelvis), found {len(free)}")
+        self.root_q = int(m.jnt_qposadr[free[0]])
+        self.root_v = int(m.jnt_dofadr[free[0]])
+        self.root_body = int(m.jnt_bodyid[free[0]])
+
+        def body(name: str) -> int:
+            b = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name)
+            if b < 0:
+                fail(f"body {name} is not in {mjcf}")
+            return b
+
+        self.hand_bodies = [body(spec["bodies"]["left_hand"]), body(spec["bodies"]["right_hand"])]
+        self.hand_points = [np.array(p, dtype=float) for p in spec["hand_points"]]
+        if spec["bodies"]["pelvis"] != mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, self.root_body):
+            print(
+                f"# note: the free joint's body is "
+                f"{mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, self.root_body)}, "
+                f"the policy's pelvis is {spec['bodies']['pelvis']}",
+            )
+
+
+class Reference:
+    """A random arm reference: per joint a centre plus a sum of sinusoids inside shrunk limits (the same
+    distribution as ``hafo::env::reference::ArmReference``, drawn with numpy's generator)."""
+
+    def __init__(self, cfg: dict, default, lower, upper, rng: np.random.Generator):
+        fixed = rng.random() < cfg["static_probability"]
+        self.centre, self.terms = [], []
+        n = max(cfg["sinusoids"], 1)
+        f0, f1 = cfg["frequency_hz"]
+        for d, lo, hi in zip(default, lower, upper):
+            m = cfg["limit_margin"] * (hi - lo)
+            lo, hi = lo + m, hi - m
+            d = min(max(d, lo), hi)
+            u = lo + (hi - lo) * rng.random()
+            c = d + cfg["centre_spread"] * (u - d)
+            room = max(min(c - lo, hi - c), 0.0) * cfg["amplitude_fraction"]
+            terms = []
+            for _ in range(cfg["sinusoids"]):
+                a = room * rng.random() / n
+                f = f0 + (f1 - f0) * rng.random()
+                ph = 2.0 * math.pi * rng.random()
+                terms.append((0.0 if fixed else a, 2.0 * math.pi * f, ph))
+            self.centre.append(c)
+            self.terms.append(terms)
+
+    def position(self, t: float) -> np.ndarray:
+        return np.array(
+            [c + sum(a * math.sin(w * t + p) for a, w, p in ts) for c, ts in zip(self.centre, self.terms)]
+        )
+
+    def velocity(self, t: float) -> np.ndarray:
+        return np.array([sum(a * w * math.cos(w * t + p) for a, w, p in ts) for ts in self.terms])
+
+
+def quat_rotate_inverse(q_wxyz: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """R(q)ᵀ v for a unit quaternion (w, x, y, z)."""
+    r = np.zeros(9)
+    mujoco.mju_quat2Mat(r, q_wxyz)
+    return r.reshape(3, 3).T @ v
+
+
+class Episode:
+    """One environment: MuJoCo data, command, reference, hand forces and the running metrics."""
+
+    def __init__(self, robot: Robot, spec: dict, env_cfg: dict, command, hand_forces, alpha: float,
+                 rng: np.random.Generator):
+        self.r, self.spec = robot, spec
+        self.d = mujoco.MjData(robot.model)
+        nl = spec["num_lower"]
+        self.default = np.array(spec["default_dof_pos"])
+        self.lower = np.array(spec["dof_lower"])
+        self.upper = np.array(spec["dof_upper"])
+        self.kp, self.kd = np.array(spec["kp"]), np.array(spec["kd"])
+        self.tau_max = np.array(spec["torque_limit"])
+        ref_cfg = dict(env_cfg["reference"])
+        ref_cfg["static_probability"] = 0.0  # the protocols never hold a static arm pose
+        self.ref = Reference(ref_cfg, self.default[nl:], self.lower[nl:], self.upper[nl:], rng)
+        self.alpha = alpha
+        self.command = np.array(command, dtype=float)
+        self.stand = 1.0 if not np.any(self.command) else 0.0
+        self.hand_forces = [np.array(f, dtype=float) for f in hand_forces]
+        self.actions = np.zeros(len(self.default))
+        self.time = 0.0
+        self.fell_at = None
+        self.sums = np.zeros(3)
+        self.count = 0
+        # Reset: lower joints default × U(scale), arms on the reference, root at rest height with a random twist.
+        d, r = self.d, robot
+        lo_s, hi_s = env_cfg["reset"]["lower_dof_scale"]
+        q = self.default.copy()
+        q[:nl] = self.default[:nl] * rng.uniform(lo_s, hi_s, nl)
+        q[nl:] = self.ref.position(0.0)
+        q = np.clip(q, self.lower, self.upper)
+        d.qpos[:] = robot.model.qpos0
+        d.qvel[:] = 0.0
+        d.qpos[r.root_q:r.root_q + 3] = [0.0, 0.0, spec["base_height"]]
+        d.qpos[r.root_q + 3:r.root_q + 7] = [1.0, 0.0, 0.0, 0.0]
+        d.qpos[r.qadr] = q
+        d.qvel[r.vadr[nl:]] = self.ref.velocity(0.0)
+        rv = env_cfg["reset"]["root_velocity"]
+        d.qvel[r.root_v:r.root_v + 6] = rng.uniform(-rv, rv, 6)
+        mujoco.mj_forward(robot.model, d)
+
+    def arm_reference(self) -> np.ndarray:
+        q0 = self.d.qpos[self.r.qadr[self.spec["num_lower"]:]]
+        return q0 + self.alpha * (self.ref.position(self.time) - q0)
+
+    def observe(self) -> np.ndarray:
+        s, d, r = self.spec, self.d, self.r
+        off = s["observation_offsets"]
+        o = np.zeros(s["observation_dim"], dtype=np.float64)
+        quat = d.qpos[r.root_q + 3:r.root_q + 7]
+        o[off["ang_vel"]:off["ang_vel"] + 3] = d.qvel[r.root_v + 3:r.root_v + 6] * s["ang_vel_scale"]
+        o[off["gravity"]:off["gravity"] + 3] = quat_rotate_inverse(quat, np.array([0.0, 0.0, -1.0]))
+        o[off["commands"]:off["commands"] + 4] = [*self.command, self.stand]
+        self.ref_alpha = self.arm_reference()
+        o[off["upper_ref"]:off["upper_ref"] + len(self.ref_alpha)] = self.ref_alpha
+        n = len(self.default)
+        o[off["dof_pos"]:off["dof_pos"] + n] = d.qpos[r.qadr] - self.default
+        o[off["dof_vel"]:off["dof_vel"] + n] = d.qvel[r.vadr] * s["dof_vel_scale"]
+        o[off["actions"]:off["actions"] + n] = self.actions
+        c = s["observation_clip"]
+        return np.clip(o, -c, c).astype(np.float32)
+
+    def step(self, raw_actions: np.ndarray, settle_s: float) -> None:
+        """One policy step; updates the metrics after ``settle_s``."""
+        s, d, r, m = self.spec, self.d, self.r, self.r.model
+        if self.fell_at is not None:
+            return
+        prev = self.actions.copy()
+        self.actions = np.clip(raw_actions.astype(np.float64), -s["action_clip"], s["action_clip"])
+        nl = s["num_lower"]
+        off = s["action_scale"] * self.actions
+        target = np.empty_like(self.default)
+        target[:nl] = self.default[:nl] + off[:nl]
+        lim = s["upper_residual_limit"]
+        target[nl:] = self.ref_alpha + np.clip(off[nl:], -lim, lim)
+        for _ in range(s["decimation"]):
+            d.qfrc_applied[:] = 0.0
+            d.xfrc_applied[:] = 0.0
+            tau = self.kp * (target - d.qpos[r.qadr]) - self.kd * d.qvel[r.vadr]
+            d.qfrc_applied[r.vadr] = np.clip(tau, -self.tau_max, self.tau_max)
+            for side in range(2):
+                f = self.hand_forces[side]
+                if np.any(f):
+                    b = r.hand_bodies[side]
+                    p = d.xpos[b] + d.xmat[b].reshape(3, 3) @ r.hand_points[side]
+                    mujoco.mj_applyFT(m, d, f, np.zeros(3), p, b, d.qfrc_applied)
+            mujoco.mj_step(m, d)
+        t_before = self.time
+        self.time += s["sim_dt"] * s["decimation"]
+        quat = d.qpos[r.root_q + 3:r.root_q + 7]
+        g = quat_rotate_inverse(quat, np.array([0.0, 0.0, -1.0]))
+        z = d.qpos[r.root_q + 2]
+        if abs(g[0]) > s["max_gravity_xy"] or abs(g[1]) > s["max_gravity_xy"] or z < s["min_base_height"]:
+            self.fell_at = t_before + s["sim_dt"] * s["decimation"]
+            return
+        if self.time <= settle_s:
+            return
+        nl = s["num_lower"]
+        q_arm = d.qpos[r.qadr[nl:]]
+        ref = self.arm_reference()
+        v_base = quat_rotate_inverse(quat, d.qvel[r.root_v:r.root_v + 3])
+        measured = np.array([v_base[0], v_base[1], d.qvel[r.root_v + 5]])
+        self.sums += [
+            np.mean(np.abs(ref - q_arm)),
+            float(np.linalg.norm(self.command - measured)),
+            float(np.mean(np.abs(self.actions - prev))),
+        ]
+        self.count += 1
+
+
+def stat(values) -> str:
+    if len(values) == 0:
+        return "n/a"
+    v = np.asarray(values, dtype=float)
+    return f"{v.mean():.3f}±{v.std():.3f}"
+
+
+def commands(n: int, r: float, small: float, rng: np.random.Generator):
+    out = []
+    for _ in range(n):
+        c = rng.uniform(-r, r, 3) if r > 0 else np.zeros(3)
+        if math.hypot(c[0], c[1]) < small:
+            c[0] = c[1] = 0.0
+        out.append(c)
+    return out
+
+
+def run_case(robot, spec, env_cfg, policy, cmds, hand_forces, args, rng):
+    eps = [Episode(robot, spec, env_cfg, c, hand_forces, args.alpha, rng) for c in cmds]
+    steps = round(args.seconds / (spec["sim_dt"] * spec["decimation"]))
+    n_act = len(spec["joint_names"])
+    for _ in range(steps):
+        live = [e for e in eps if e.fell_at is None]
+        if not live:
+            break
+        obs = np.stack([e.observe() for e in live])
+        if policy is None:
+            acts = np.zeros((len(live), n_act), dtype=np.float32)
+        else:
+            acts = policy(obs)
+        for e, a in zip(live, acts):
+            e.step(a, args.settle)
+    measured = [e for e in eps if e.count > 0]
+    falls = [e.fell_at for e in eps if e.fell_at is not None]
+    return {
+        "e_upper": [e.sums[0] / e.count for e in measured],
+        "e_vel": [e.sums[1] / e.count for e in measured],
+        "delta_a": [e.sums[2] / e.count for e in measured],
+        "fell": len(falls) / len(eps),
+        "fall_times": falls,
+        "episodes": len(eps),
+    }
+
+
+def line(protocol: str, case: str, r: dict) -> None:
+    print(
+        f"{protocol} {case} e_upper_rad={stat(r['e_upper'])} e_vel={stat(r['e_vel'])} "
+        f"delta_a={stat(r['delta_a'])} fell={r['fell']:.2f} fall_time_s={stat(r['fall_times'])} "
+        f"episodes={r['episodes']}",
+        flush=True,
+    )
+
+
+def load_policy(path: str):
+    try:
+        import onnxruntime as ort
+    except ImportError as e:
+        fail(f"cannot import onnxruntime ({e}); pip install -r python/requirements.txt")
+    sess = ort.InferenceSession(path, providers=["CPUExecutionProvider"])
+    name = sess.get_inputs()[0].name
+    out = sess.get_outputs()[0].name
+    return lambda obs: sess.run([out], {name: obs.astype(np.float32)})[0]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--policy", help="policy.onnx (deploy.json and env_config.json are read beside it)")
+    ap.add_argument("--deploy", help="deploy.json (default: beside --policy)")
+    ap.add_argument("--env-config", help="env_config.json (default: beside --policy / --deploy)")
+    ap.add_argument("--mjcf", required=True, help="the robot's MJCF (ours from export_mjcf, or Unitree's)")
+    ap.add_argument("--protocol", default="hand-loads", choices=["hand-loads", "none"])
+    ap.add_argument("--zero-actions", action="store_true", help="every action 0 (no policy)")
+    ap.add_argument("--envs", type=int, default=16)
+    ap.add_argument("--seconds", type=float, default=10.0)
+    ap.add_argument("--settle", type=float, default=2.0)
+    ap.add_argument("--alpha", type=float, default=1.0)
+    ap.add_argument("--command-range", type=float, default=0.5)
+    ap.add_argument("--sim-dt", type=float, help="physics step (default: the deploy spec's)")
+    ap.add_argument("--seed", type=int, default=1)
+    args = ap.parse_args()
+    if args.envs < 1 or not (args.seconds > 0) or not (0 <= args.settle < args.seconds):
+        fail("need --envs >= 1, --seconds > 0 and 0 <= --settle < --seconds")
+    if not 0.0 <= args.alpha <= 1.0:
+        fail("--alpha must be in [0, 1]")
+    if args.policy is None and not args.zero_actions:
+        fail("pass --policy PATH/policy.onnx or --zero-actions")
+    base = os.path.dirname(args.policy or args.deploy or ".")
+    deploy = args.deploy or os.path.join(base, "deploy.json")
+    env_file = args.env_config or os.path.join(os.path.dirname(deploy), "env_config.json")
+    for p in (deploy, env_file):
+        if not os.path.exists(p):
+            fail(f"{p} not found (train_g1 writes deploy.json and env_config.json beside policy.onnx)")
+    spec = json.load(open(deploy))
+    if spec.get("format") != "hafo deploy spec v1":
+        fail(f"{deploy}: not a hafo deploy spec v1 (format {spec.get('format')!r})")
+    env_cfg = json.load(open(env_file))
+    if args.sim_dt:
+        spec["decimation"] = max(1, round(spec["sim_dt"] * spec["decimation"] / args.sim_dt))
+        spec["sim_dt"] = args.sim_dt
+    robot = Robot(args.mjcf, spec, spec["sim_dt"])
+    policy = None if args.zero_actions else load_policy(args.policy)
+    print(f"# mjcf: {args.mjcf}; policy: {'none (zero actions)' if policy is None else args.policy}; "
+          f"mujoco {mujoco.__version__}, dt {spec['sim_dt']}, decimation {spec['decimation']}")
+    rng = np.random.default_rng(args.seed)
+    small = env_cfg["commands"]["small_command_threshold"]
+    cmds = commands(args.envs, args.command_range, small, rng)
+    if args.protocol == "hand-loads":
+        for f in (10.0, 30.0, 50.0):
+            forces = [np.array([0.0, 0.0, -f]), np.array([0.0, 0.0, -f])]
+            r = run_case(robot, spec, env_cfg, policy, cmds, forces, args, rng)
+            line("table1", f"hand_force_{f:g}N", r)
+    else:
+        r = run_case(robot, spec, env_cfg, policy, cmds, [np.zeros(3), np.zeros(3)], args, rng)
+        line("none", "no_force", r)
+
+
+if __name__ == "__main__":
+    main()
