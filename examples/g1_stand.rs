@@ -15,11 +15,8 @@
 
 use std::process::ExitCode;
 use std::sync::Arc;
-use std::time::Instant;
 
-use hafo_dynamics::sim::shapes::g1_extra_shapes;
-use hafo_dynamics::sim::{step, Environment, SimConfig, SimData, SimModel};
-use nalgebra::Vector3;
+use hafo::stand::{initial_state, run, sim_model, Push, StandSetup};
 
 /// Command-line options.
 struct Options {
@@ -85,84 +82,38 @@ fn parse() -> Result<Options, String> {
     Ok(o)
 }
 
-fn run(o: &Options) -> Result<(), String> {
-    // The built-in G1, its foot spheres and our primitive shapes for the other links.
+fn run_stand(o: &Options) -> Result<(), String> {
+    // The built-in G1, its foot spheres and our primitive shapes for the other links (`hafo::stand`).
     let spec = hafo_robots::g1_29dof();
-    let mut model = spec.model.clone();
-    for j in &spec.joints {
-        model
-            .set_armature(j.id, o.armature.unwrap_or(0.0))
-            .map_err(|e| e.to_string())?;
-    }
-    let config = SimConfig {
+    let setup = StandSetup {
         dt: o.dt,
-        ..SimConfig::default()
+        gains_scale: o.gains_scale,
+        armature: o.armature.unwrap_or(0.0),
+        ..StandSetup::default()
     };
-    let mut sm = SimModel::new(model, Environment::flat_ground(1.0), config, 1.0)
-        .map_err(|e| e.to_string())?;
-    for s in g1_extra_shapes(&sm.model, 1.0) {
-        sm = sm.with_shape(s).map_err(|e| e.to_string())?;
+    let sm = Arc::new(sim_model(&spec, &setup).map_err(|e| e.to_string())?);
+    let mut sd = initial_state(&spec, &sm);
+    let push = Push {
+        newtons: o.push_newtons,
+        direction_deg: o.push_direction_deg,
+        start_s: 1.0,
+        seconds: o.push_seconds,
+    };
+    let report = run(&sm, &mut sd, o.seconds, Some(push)).map_err(|e| e.to_string())?;
+    for (t, z) in &report.pelvis_z_each_second {
+        println!("t {t:.0} pelvis_z {z:.4}");
     }
-    for j in &spec.joints {
-        let g = j.comparison_gains;
-        sm.set_gains(&j.name, g.kp * o.gains_scale, g.kd * o.gains_scale.sqrt())
-            .map_err(|e| e.to_string())?;
-        sm.set_default_target(&j.name, j.default_position)
-            .map_err(|e| e.to_string())?;
-    }
-    let sm = Arc::new(sm);
-    let mut sd = SimData::new(&sm);
-    sd.q[2] = 0.8;
-    for j in &spec.joints {
-        sd.q[j.idx_q] = j.default_position;
-    }
-    let pelvis = sm
-        .model
-        .body_id("pelvis")
-        .ok_or("the G1 has no pelvis body")?;
-    let dir = o.push_direction_deg.to_radians();
-    let push = Vector3::new(dir.cos(), dir.sin(), 0.0) * o.push_newtons;
-    let (push_start, push_end) = (1.0, 1.0 + o.push_seconds);
-
-    let steps = (o.seconds / o.dt).round() as usize;
-    let per_second = (1.0 / o.dt).round().max(1.0) as usize;
-    let mut fell_at = None;
-    let mut stepping = std::time::Duration::ZERO;
-    for i in 1..=steps {
-        // External push on the pelvis origin (the step reads it; set per step).
-        let t = (i - 1) as f64 * o.dt;
-        let force = if o.push_newtons != 0.0 && t >= push_start && t < push_end {
-            push
-        } else {
-            Vector3::zeros()
-        };
-        let point = Vector3::new(sd.q[0], sd.q[1], sd.q[2]);
-        sd.set_external_wrench(pelvis, force, Vector3::zeros(), point)
-            .map_err(|e| e.to_string())?;
-        let start = Instant::now();
-        step(&sm, &mut sd).map_err(|e| format!("step {i}: {e}"))?;
-        stepping += start.elapsed();
-        if fell_at.is_none() && sd.q[2] < 0.5 {
-            fell_at = Some(i as f64 * o.dt);
-        }
-        if i % per_second == 0 {
-            println!("t {:.0} pelvis_z {:.4}", i as f64 * o.dt, sd.q[2]);
-        }
-    }
-    match fell_at {
+    match report.fell_at_s {
         Some(t) => println!("fell_at_s {t:.3}"),
         None => println!("fell_at_s never"),
     }
-    println!("final_pelvis_z {:.4}", sd.q[2]);
-    println!(
-        "us_per_step {:.2}",
-        stepping.as_secs_f64() * 1e6 / steps.max(1) as f64
-    );
+    println!("final_pelvis_z {:.4}", report.final_pelvis_z);
+    println!("us_per_step {:.2}", report.us_per_step);
     Ok(())
 }
 
 fn main() -> ExitCode {
-    match parse().and_then(|o| run(&o)) {
+    match parse().and_then(|o| run_stand(&o)) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("g1_stand: {e}");

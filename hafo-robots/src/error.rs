@@ -153,6 +153,14 @@ pub enum RobotError {
         /// What is wrong, naming the field or joint.
         message: String,
     },
+    /// A simulation set-up cannot be written as MuJoCo MJCF ([`crate::mjcf::to_mjcf`]).
+    #[error("MJCF export: {what}: {reason}")]
+    Mjcf {
+        /// The element, e.g. ``shape `left_ankle_roll_link_0` `` or `option timestep`.
+        what: String,
+        /// Why it cannot be written.
+        reason: String,
+    },
     /// hafo-dynamics rejected the model or a computation.
     #[error(transparent)]
     Model(#[from] ModelError),

@@ -54,6 +54,22 @@
 //! own format; they go through the same [`RobotDescription::build_model`], and the tests check that they give
 //! exactly the numbers of the URDF path and of Pinocchio ([`reference`]).
 //!
+//! ## MuJoCo export
+//! [`mjcf::to_mjcf`] writes a simulation set-up (a `hafo_dynamics::sim::SimModel`: this crate's model, the
+//! collision shapes the simulator uses, the ground, the step and contact settings, the default PD set-up) as a
+//! MuJoCo MJCF document with the same bodies, inertias, joints, limits, collision primitives and contact
+//! parameters, and one torque `motor` per joint (`docs/sim2sim.md`; `examples/export_mjcf.rs`).
+//!
+//! ```
+//! use hafo_dynamics::sim::{Environment, SimConfig, SimModel};
+//! let g1 = hafo_robots::g1_29dof();
+//! let sim = SimModel::new(g1.model.clone(), Environment::flat_ground(1.0), SimConfig::default(), 1.0)
+//!     .unwrap();
+//! let xml = hafo_robots::mjcf::to_mjcf(&sim, &hafo_robots::mjcf::MjcfOptions::default()).unwrap();
+//! assert!(xml.contains(r#"<freejoint name="root_joint"/>"#));
+//! assert!(xml.contains(r#"<motor name="left_knee_joint" joint="left_knee_joint" ctrllimited="true" ctrlrange="-139 139"/>"#));
+//! ```
+//!
 //! ## Limitations
 //! * **Mimic joints are ignored**: a joint with `<mimic>` stays an independent degree of freedom (the tag is
 //!   kept in [`MimicDescription`] for information). This is what Pinocchio's default parser does and what the
@@ -75,6 +91,7 @@ mod description;
 mod error;
 mod g1;
 mod h1_2;
+pub mod mjcf;
 pub mod reference;
 mod spec;
 mod table;
