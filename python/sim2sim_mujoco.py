@@ -10,7 +10,8 @@ command per episode, the arms on a random sum-of-sinusoids reference at α = 1):
   dof_vel_scale, the previous clipped actions, each entry clipped to ± observation_clip;
 * actions: clipped, then PD targets default + scale · a (legs, waist) and ref + clamp(scale · a, ±Δ) (arms);
   the PD law tau = kp (target − q) − kd q̇, clipped to the torque limit, is evaluated at every physics step,
-  ``decimation`` physics steps per policy step;
+  ``decimation`` physics steps per policy step, with kd integrated implicitly (as MuJoCo joint damping) while
+  the torque is not clipped, as our simulator does;
 * a fall: |g_x| or |g_y| above max_gravity_xy, or the pelvis below min_base_height.
 
 Everything robot-specific comes from ``deploy.json`` (written by ``train_g1`` beside ``policy.onnx``) and
@@ -28,6 +29,7 @@ hand), ``none`` (no external force). Each prints one line per case in ``evaluate
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import math
 import os
@@ -46,47 +48,15 @@ try:
 except ImportError as e:  # pragma: no cover - a missing install is a clear error, not a crash
     fail(f"cannot import mujoco ({e}); pip install -r python/requirements.txt")
 
-
-def load_mjcf(path: str):
-    """Loads an MJCF; when its mesh files are missing (Unitree's files ship without their STL meshes), retries with
-    the mesh assets and mesh geoms removed, and says how many of those geoms could have collided."""
-    try:
-        return mujoco.MjModel.from_xml_path(path)
-    except Exception as e:  # noqa: BLE001 - MuJoCo raises plain ValueErrors
-        first = e
-    import xml.etree.ElementTree as ET
-
-    try:
-        tree = ET.parse(path)
-    except (OSError, ET.ParseError) as e:
-        fail(f"cannot load MJCF {path}: {first}; not readable as XML either: {e}")
-    root = tree.getroot()
-    removed = colliding = 0
-    for parent in root.iter():
-        for child in list(parent):
-            if child.tag == "mesh" and parent.tag == "asset":
-                parent.remove(child)
-            elif child.tag == "geom" and (child.get("type") == "mesh" or child.get("mesh")):
-                removed += 1
-                if child.get("contype", "1") != "0" or child.get("conaffinity", "1") != "0":
-                    colliding += 1
-                parent.remove(child)
-    if removed == 0:
-        fail(f"cannot load MJCF {path}: {first}")
-    try:
-        model = mujoco.MjModel.from_xml_string(ET.tostring(root, encoding="unicode"))
-    except Exception as e:  # noqa: BLE001
-        fail(f"cannot load MJCF {path}: {first}; without its meshes: {e}")
-    print(f"# note: {path}: mesh files missing ({first}); removed {removed} mesh geoms, "
-          f"{colliding} of which could collide")
-    return model
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from mujoco_fall import load as load_model  # noqa: E402 - the MJCF loader shared with the fall-time check
 
 
 class Robot:
     """The MJCF model and the index maps from the policy's joint order into MuJoCo's arrays."""
 
     def __init__(self, mjcf: str, spec: dict, sim_dt: float):
-        self.model = load_mjcf(mjcf)
+        self.model = load_model(mjcf, "auto")
         m = self.model
         m.opt.timestep = sim_dt
         names = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j): j for j in range(m.njnt)}
@@ -172,7 +142,10 @@ class Episode:
     def __init__(self, robot: Robot, spec: dict, env_cfg: dict, command, hand_forces, alpha: float,
                  rng: np.random.Generator):
         self.r, self.spec = robot, spec
-        self.d = mujoco.MjData(robot.model)
+        # A model of its own: the PD damping is written into its joint damping at every physics step.
+        self.m = copy.deepcopy(robot.model)
+        self.base_damping = self.m.dof_damping.copy()
+        self.d = mujoco.MjData(self.m)
         nl = spec["num_lower"]
         self.default = np.array(spec["default_dof_pos"])
         self.lower = np.array(spec["dof_lower"])
@@ -206,7 +179,7 @@ class Episode:
         d.qvel[r.vadr[nl:]] = self.ref.velocity(0.0)
         rv = env_cfg["reset"]["root_velocity"]
         d.qvel[r.root_v:r.root_v + 6] = rng.uniform(-rv, rv, 6)
-        mujoco.mj_forward(robot.model, d)
+        mujoco.mj_forward(self.m, d)
 
     def arm_reference(self) -> np.ndarray:
         q0 = self.d.qpos[self.r.qadr[self.spec["num_lower"]:]]
@@ -231,7 +204,7 @@ class Episode:
 
     def step(self, raw_actions: np.ndarray, settle_s: float) -> None:
         """One policy step; updates the metrics after ``settle_s``."""
-        s, d, r, m = self.spec, self.d, self.r, self.r.model
+        s, d, r, m = self.spec, self.d, self.r, self.m
         if self.fell_at is not None:
             return
         prev = self.actions.copy()
@@ -245,8 +218,13 @@ class Episode:
         for _ in range(s["decimation"]):
             d.qfrc_applied[:] = 0.0
             d.xfrc_applied[:] = 0.0
-            tau = self.kp * (target - d.qpos[r.qadr]) - self.kd * d.qvel[r.vadr]
-            d.qfrc_applied[r.vadr] = np.clip(tau, -self.tau_max, self.tau_max)
+            # Our PD law with kd implicit while the torque is not clipped (joint damping in MuJoCo's Euler step),
+            # the clipped torque alone when it is, as hafo-dynamics' actuator and python/mujoco_fall.py do.
+            spring = self.kp * (target - d.qpos[r.qadr])
+            raw = spring - self.kd * d.qvel[r.vadr]
+            free = np.abs(raw) <= self.tau_max
+            d.qfrc_applied[r.vadr] = np.where(free, spring, np.clip(raw, -self.tau_max, self.tau_max))
+            m.dof_damping[r.vadr] = self.base_damping[r.vadr] + np.where(free, self.kd, 0.0)
             for side in range(2):
                 f = self.hand_forces[side]
                 if np.any(f):
