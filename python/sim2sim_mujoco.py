@@ -244,7 +244,8 @@ class Episode:
             return
         nl = s["num_lower"]
         q_arm = d.qpos[r.qadr[nl:]]
-        ref = self.arm_reference()
+        # E_upper is measured against the full reference, as hafo::eval does (ref_α only at α = 1).
+        ref = self.ref.position(self.time)
         v_base = quat_rotate_inverse(quat, d.qvel[r.root_v:r.root_v + 3])
         measured = np.array([v_base[0], v_base[1], d.qvel[r.root_v + 5]])
         self.sums += [
