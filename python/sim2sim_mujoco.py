@@ -19,7 +19,8 @@ Everything robot-specific comes from ``deploy.json`` (written by ``train_g1`` be
 a user's (Unitree's ``g1_29dof_rev_1_0.xml``), joints mapped by name (``x`` or ``x_joint``).
 
 Protocols (``--protocol``): ``hand-loads`` (Table 1: a constant downward force of 10, 30, 50 N on each rubber
-hand), ``none`` (no external force). Each prints one line per case in ``evaluate_g1``'s format:
+hand), ``thrust`` (Figure 4: pelvis thrusts from 8 directions, sustained and for 1 s, 25-300 N, standing
+command), ``none`` (no external force). Each prints one line per case in ``evaluate_g1``'s format:
 ``table1 hand_force_10N e_upper_rad=.. e_vel=.. delta_a=.. fell=.. fall_time_s=.. episodes=..``.
 
     python python/sim2sim_mujoco.py --policy policies/g1_hafo/policy.onnx --mjcf runs/g1.xml \
@@ -140,7 +141,7 @@ class Episode:
     """One environment: MuJoCo data, command, reference, hand forces and the running metrics."""
 
     def __init__(self, robot: Robot, spec: dict, env_cfg: dict, command, hand_forces, alpha: float,
-                 rng: np.random.Generator):
+                 rng: np.random.Generator, thrust=None):
         self.r, self.spec = robot, spec
         # A model of its own: the PD damping is written into its joint damping at every physics step.
         self.m = copy.deepcopy(robot.model)
@@ -159,6 +160,8 @@ class Episode:
         self.command = np.array(command, dtype=float)
         self.stand = 1.0 if not np.any(self.command) else 0.0
         self.hand_forces = [np.array(f, dtype=float) for f in hand_forces]
+        # (world force, start s, duration s) on the pelvis origin, or None.
+        self.thrust = thrust
         self.actions = np.zeros(len(self.default))
         self.time = 0.0
         self.fell_at = None
@@ -215,6 +218,11 @@ class Episode:
         target[:nl] = self.default[:nl] + off[:nl]
         lim = s["upper_residual_limit"]
         target[nl:] = self.ref_alpha + np.clip(off[nl:], -lim, lim)
+        thrust = None
+        if self.thrust is not None:
+            force, start, duration = self.thrust
+            if self.time >= start and self.time - start < duration:
+                thrust = np.asarray(force, dtype=float)
         for _ in range(s["decimation"]):
             d.qfrc_applied[:] = 0.0
             d.xfrc_applied[:] = 0.0
@@ -231,6 +239,9 @@ class Episode:
                     b = r.hand_bodies[side]
                     p = d.xpos[b] + d.xmat[b].reshape(3, 3) @ r.hand_points[side]
                     mujoco.mj_applyFT(m, d, f, np.zeros(3), p, b, d.qfrc_applied)
+            if thrust is not None:
+                b = r.root_body
+                mujoco.mj_applyFT(m, d, thrust, np.zeros(3), d.xpos[b].copy(), b, d.qfrc_applied)
             mujoco.mj_step(m, d)
         t_before = self.time
         self.time += s["sim_dt"] * s["decimation"]
@@ -273,8 +284,9 @@ def commands(n: int, r: float, small: float, rng: np.random.Generator):
     return out
 
 
-def run_case(robot, spec, env_cfg, policy, cmds, hand_forces, args, rng):
-    eps = [Episode(robot, spec, env_cfg, c, hand_forces, args.alpha, rng) for c in cmds]
+def run_case(robot, spec, env_cfg, policy, cmds, hand_forces, args, rng, thrusts=None):
+    thrusts = thrusts or [None] * len(cmds)
+    eps = [Episode(robot, spec, env_cfg, c, hand_forces, args.alpha, rng, t) for c, t in zip(cmds, thrusts)]
     steps = round(args.seconds / (spec["sim_dt"] * spec["decimation"]))
     n_act = len(spec["joint_names"])
     for _ in range(steps):
@@ -297,6 +309,7 @@ def run_case(robot, spec, env_cfg, policy, cmds, hand_forces, args, rng):
         "fell": len(falls) / len(eps),
         "fall_times": falls,
         "episodes": len(eps),
+        "fell_at": [e.fell_at for e in eps],
     }
 
 
@@ -326,7 +339,7 @@ def main() -> None:
     ap.add_argument("--deploy", help="deploy.json (default: beside --policy)")
     ap.add_argument("--env-config", help="env_config.json (default: beside --policy / --deploy)")
     ap.add_argument("--mjcf", required=True, help="the robot's MJCF (ours from export_mjcf, or Unitree's)")
-    ap.add_argument("--protocol", default="hand-loads", choices=["hand-loads", "none"])
+    ap.add_argument("--protocol", default="hand-loads", choices=["hand-loads", "thrust", "none"])
     ap.add_argument("--zero-actions", action="store_true", help="every action 0 (no policy)")
     ap.add_argument("--envs", type=int, default=16)
     ap.add_argument("--seconds", type=float, default=10.0)
@@ -367,6 +380,32 @@ def main() -> None:
             forces = [np.array([0.0, 0.0, -f]), np.array([0.0, 0.0, -f])]
             r = run_case(robot, spec, env_cfg, policy, cmds, forces, args, rng)
             line("table1", f"hand_force_{f:g}N", r)
+    elif args.protocol == "thrust":
+        # Figure 4 as hafo::eval::thrust_tolerance: a standing command, a pelvis thrust from each of 8 horizontal
+        # directions from the settling time on, sustained or for 1 s, magnitudes 25..300 N; per direction the
+        # largest magnitude survived with every smaller one survived too.
+        magnitudes = [25.0 * k for k in range(1, 13)]
+        directions = 8
+        for name, duration in (("sustained", math.inf), ("transient_1s", 1.0)):
+            thrusts, cmd = [], []
+            for dd in range(directions):
+                ang = 2.0 * math.pi * dd / directions
+                for mag in magnitudes:
+                    thrusts.append(([mag * math.cos(ang), mag * math.sin(ang), 0.0], args.settle, duration))
+                    cmd.append(np.zeros(3))
+            r = run_case(robot, spec, env_cfg, policy, cmd, [np.zeros(3), np.zeros(3)], args, rng, thrusts)
+            cells, early = [], 0
+            for dd in range(directions):
+                fell = r["fell_at"][dd * len(magnitudes):(dd + 1) * len(magnitudes)]
+                best = 0.0
+                for mag, f in zip(magnitudes, fell):
+                    if f is not None:
+                        break
+                    best = mag
+                early += sum(1 for f in fell if f is not None and f <= args.settle)
+                cells.append(f"{360.0 * dd / directions:.0f}deg={best:.0f}N")
+            print(f"figure4 {name} max_survived {' '.join(cells)} "
+                  f"fell_before_thrust={early}/{directions * len(magnitudes)}", flush=True)
     else:
         r = run_case(robot, spec, env_cfg, policy, cmds, [np.zeros(3), np.zeros(3)], args, rng)
         line("none", "no_force", r)
