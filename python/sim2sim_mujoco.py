@@ -19,7 +19,8 @@ Everything robot-specific comes from ``deploy.json`` (written by ``train_g1`` be
 a user's (Unitree's ``g1_29dof_rev_1_0.xml``), joints mapped by name (``x`` or ``x_joint``).
 
 Protocols (``--protocol``): ``hand-loads`` (Table 1: a constant downward force of 10, 30, 50 N on each rubber
-hand), ``thrust`` (Figure 4: pelvis thrusts from 8 directions, sustained and for 1 s, 25-300 N, standing
+hand), ``suspension`` (Table 2: the pelvis spring-damper always engaged on its lift-hold-lower schedule at
+level 1), ``thrust`` (Figure 4: pelvis thrusts from 8 directions, sustained and for 1 s, 25-300 N, standing
 command), ``none`` (no external force). Each prints one line per case in ``evaluate_g1``'s format:
 ``table1 hand_force_10N e_upper_rad=.. e_vel=.. delta_a=.. fell=.. fall_time_s=.. episodes=..``.
 
@@ -130,6 +131,77 @@ class Reference:
         return np.array([sum(a * w * math.cos(w * t + p) for a, w, p in ts) for ts in self.terms])
 
 
+class Suspension:
+    """The pelvis spring-damper on its suspension schedule at curriculum level 1, always engaged (the set-up of
+    ``hafo::eval::suspension``): F = K (x_des − x) + D (ẋ_des − ẋ) at the attachment point, evaluated once per
+    policy step; the anchor holds, lifts by h ~ U(height_m) (smoothstep), holds, lowers and releases, and a new
+    schedule starts at the current pelvis when one ends or when the spring re-engages."""
+
+    def __init__(self, forces: dict, rng: np.random.Generator):
+        sp = forces["spring"]
+        self.k = np.array(sp["stiffness"], dtype=float)
+        self.c = np.array(sp["damping"], dtype=float)
+        self.offset = np.array(sp["attach_offset"], dtype=float)
+        self.max_force = sp["max_force"]
+        self.ranges = forces["suspension"]
+        self.rng = rng
+        self.phases = None
+        self.t = 0.0
+
+    def sample(self, start: np.ndarray) -> None:
+        r, u = self.ranges, (lambda p: self.rng.uniform(p[0], p[1]))
+        hold_before, h, lift, hold, lower = (
+            u(r["hold_before_s"]), u(r["height_m"]), u(r["lift_s"]), u(r["hold_s"]), u(r["lower_s"]))
+        self.start = start + np.array(r["start_offset"], dtype=float)
+        self.phases = [("hold", hold_before, 0.0), ("move", lift, h), ("hold", hold, 0.0), ("move", lower, -h),
+                       ("release", 0.0, 0.0)]
+        self.t = 0.0
+
+    def duration(self) -> float:
+        return sum(d for _, d, _ in self.phases)
+
+    def target(self, t: float):
+        origin, t0, active = self.start.copy(), 0.0, True
+        for kind, d, dz in self.phases:
+            inside = t < t0 + d
+            if kind == "hold":
+                active = True
+            elif kind == "release":
+                active = False
+            else:
+                active = True
+                if inside:
+                    tau = (t - t0) / d
+                    s, ds = tau * tau * (3.0 - 2.0 * tau), 6.0 * tau * (1.0 - tau)
+                    return origin + np.array([0.0, 0.0, dz * s]), np.array([0.0, 0.0, dz * ds / d]), True
+                origin = origin + np.array([0.0, 0.0, dz])
+            if inside:
+                break
+            t0 += d
+        return origin, np.zeros(3), active
+
+    def force(self, d, root_body: int, root_v: int, dt: float):
+        """(force, world point) of this policy step, and advances the schedule clock."""
+        rot = d.xmat[root_body].reshape(3, 3)
+        point = d.xpos[root_body] + rot @ self.offset
+        if self.phases is None or self.t > self.duration():
+            self.sample(d.xpos[root_body] + rot @ self.offset)
+        pos, vel, active = self.target(self.t)
+        self.t += dt
+        if not active:
+            return np.zeros(3), point
+        # Velocity of the attachment point: v + ω × r (MuJoCo's free joint: world linear, body angular velocity).
+        v_lin = d.qvel[root_v:root_v + 3]
+        w = rot @ d.qvel[root_v + 3:root_v + 6]
+        v = v_lin + np.cross(w, rot @ self.offset)
+        spring = self.k * (pos - point)
+        damper = self.c * (vel - v)
+        f = spring + damper
+        if self.max_force is not None and np.linalg.norm(f) > self.max_force:
+            f = f * (self.max_force / np.linalg.norm(f))
+        return f, point
+
+
 def quat_rotate_inverse(q_wxyz: np.ndarray, v: np.ndarray) -> np.ndarray:
     """R(q)ᵀ v for a unit quaternion (w, x, y, z)."""
     r = np.zeros(9)
@@ -141,7 +213,7 @@ class Episode:
     """One environment: MuJoCo data, command, reference, hand forces and the running metrics."""
 
     def __init__(self, robot: Robot, spec: dict, env_cfg: dict, command, hand_forces, alpha: float,
-                 rng: np.random.Generator, thrust=None):
+                 rng: np.random.Generator, thrust=None, suspension=None):
         self.r, self.spec = robot, spec
         # A model of its own: the PD damping is written into its joint damping at every physics step.
         self.m = copy.deepcopy(robot.model)
@@ -162,6 +234,8 @@ class Episode:
         self.hand_forces = [np.array(f, dtype=float) for f in hand_forces]
         # (world force, start s, duration s) on the pelvis origin, or None.
         self.thrust = thrust
+        # The pelvis spring-damper of Table 2, or None.
+        self.suspension = suspension
         self.actions = np.zeros(len(self.default))
         self.time = 0.0
         self.fell_at = None
@@ -223,6 +297,9 @@ class Episode:
             force, start, duration = self.thrust
             if self.time >= start and self.time - start < duration:
                 thrust = np.asarray(force, dtype=float)
+        pelvis_force = None
+        if self.suspension is not None:
+            pelvis_force = self.suspension.force(d, r.root_body, r.root_v, s["sim_dt"] * s["decimation"])
         for _ in range(s["decimation"]):
             d.qfrc_applied[:] = 0.0
             d.xfrc_applied[:] = 0.0
@@ -239,6 +316,9 @@ class Episode:
                     b = r.hand_bodies[side]
                     p = d.xpos[b] + d.xmat[b].reshape(3, 3) @ r.hand_points[side]
                     mujoco.mj_applyFT(m, d, f, np.zeros(3), p, b, d.qfrc_applied)
+            if pelvis_force is not None and np.any(pelvis_force[0]):
+                f, p = pelvis_force
+                mujoco.mj_applyFT(m, d, f, np.zeros(3), p, r.root_body, d.qfrc_applied)
             if thrust is not None:
                 b = r.root_body
                 mujoco.mj_applyFT(m, d, thrust, np.zeros(3), d.xpos[b].copy(), b, d.qfrc_applied)
@@ -284,9 +364,13 @@ def commands(n: int, r: float, small: float, rng: np.random.Generator):
     return out
 
 
-def run_case(robot, spec, env_cfg, policy, cmds, hand_forces, args, rng, thrusts=None):
+def run_case(robot, spec, env_cfg, policy, cmds, hand_forces, args, rng, thrusts=None, suspension=False):
     thrusts = thrusts or [None] * len(cmds)
-    eps = [Episode(robot, spec, env_cfg, c, hand_forces, args.alpha, rng, t) for c, t in zip(cmds, thrusts)]
+    eps = [
+        Episode(robot, spec, env_cfg, c, hand_forces, args.alpha, rng, t,
+                Suspension(env_cfg["forces"], rng) if suspension else None)
+        for c, t in zip(cmds, thrusts)
+    ]
     steps = round(args.seconds / (spec["sim_dt"] * spec["decimation"]))
     n_act = len(spec["joint_names"])
     for _ in range(steps):
@@ -339,7 +423,7 @@ def main() -> None:
     ap.add_argument("--deploy", help="deploy.json (default: beside --policy)")
     ap.add_argument("--env-config", help="env_config.json (default: beside --policy / --deploy)")
     ap.add_argument("--mjcf", required=True, help="the robot's MJCF (ours from export_mjcf, or Unitree's)")
-    ap.add_argument("--protocol", default="hand-loads", choices=["hand-loads", "thrust", "none"])
+    ap.add_argument("--protocol", default="hand-loads", choices=["hand-loads", "suspension", "thrust", "none"])
     ap.add_argument("--zero-actions", action="store_true", help="every action 0 (no policy)")
     ap.add_argument("--envs", type=int, default=16)
     ap.add_argument("--seconds", type=float, default=10.0)
@@ -380,6 +464,9 @@ def main() -> None:
             forces = [np.array([0.0, 0.0, -f]), np.array([0.0, 0.0, -f])]
             r = run_case(robot, spec, env_cfg, policy, cmds, forces, args, rng)
             line("table1", f"hand_force_{f:g}N", r)
+    elif args.protocol == "suspension":
+        r = run_case(robot, spec, env_cfg, policy, cmds, [np.zeros(3), np.zeros(3)], args, rng, suspension=True)
+        line("table2", "suspension", r)
     elif args.protocol == "thrust":
         # Figure 4 as hafo::eval::thrust_tolerance: a standing command, a pelvis thrust from each of 8 horizontal
         # directions from the settling time on, sustained or for 1 s, magnitudes 25..300 N; per direction the
