@@ -4,14 +4,16 @@
 //! cargo run --release --example verify_dynamics -- --reference FILE.json (--urdf FILE.urdf | --robot g1|h1_2)
 //! ```
 //!
-//! The base (free flyer or fixed) follows the file's `free_flyer` field. Prints one line per quantity,
-//! `quantity max_abs_error max_mixed_error` (mixed error = |ours - ref| / (1 + |ref|)), then
-//! `max mixed error: X`. Exit status: 0 when X <= 1e-8, 1 when it is larger, 2 on bad arguments or files.
+//! The base (free flyer or fixed) follows the file's `free_flyer` field. For a URDF, what the loader tolerated
+//! (the load report, `docs/reliability.md`) is printed to stderr first, one `tolerated: ...` line each. Prints
+//! one line per quantity, `quantity max_abs_error max_mixed_error` (mixed error = |ours - ref| / (1 + |ref|)),
+//! then `max mixed error: X`. Exit status: 0 when X <= 1e-8, 1 when it is larger, 2 on bad arguments or files
+//! (a model that does not fit the file is a bad file: it never panics).
 
 use std::process::ExitCode;
 
 use hafo::robots::reference::{compare, Reference};
-use hafo::robots::{g1_29dof_with, h1_2_with, load_urdf_file, LoadOptions, RobotError};
+use hafo::robots::{g1_29dof_with, h1_2_with, load_urdf_file_with_report, LoadOptions, RobotError};
 
 /// The pass threshold on the largest mixed error.
 const THRESHOLD: f64 = 1e-8;
@@ -80,7 +82,18 @@ fn run(args: &Args) -> Result<f64, String> {
         LoadOptions::fixed_base()
     };
     let model = match &args.source {
-        Source::Urdf(path) => load_urdf_file(path, &options),
+        Source::Urdf(path) => load_urdf_file_with_report(path, &options).map(|(model, report)| {
+            for item in &report {
+                eprintln!("verify_dynamics: tolerated: {item}");
+            }
+            if report.changes_dynamics() {
+                eprintln!(
+                    "verify_dynamics: an inertia was projected or regularised (above): the dynamics differ \
+                     from Pinocchio's on this file by that much"
+                );
+            }
+            model
+        }),
         Source::Robot(name) => match name.as_str() {
             "g1" | "g1_29dof" => g1_29dof_with(&options).map(|s| s.model),
             "h1_2" | "h1-2" => h1_2_with(&options).map(|s| s.model),

@@ -35,7 +35,8 @@ pub enum Geometry {
     Mesh {
         /// File name as written in the robot description.
         filename: String,
-        /// Per-axis scale, each > 0.
+        /// Per-axis scale, each finite and non-zero; a negative factor mirrors the mesh along that axis
+        /// (URDF files mirror left/right parts this way; hulls are built from the scaled vertices).
         scale: Vector3<f64>,
     },
 }
@@ -75,7 +76,13 @@ impl Geometry {
                 pos("radius", *radius)?;
                 pos("half_length", *half_length)
             }
-            Geometry::Mesh { scale, .. } => scale.iter().try_for_each(|&s| pos("scale", s)),
+            Geometry::Mesh { scale, .. } => scale.iter().try_for_each(|&s| {
+                if s.is_finite() && s != 0.0 {
+                    Ok(())
+                } else {
+                    Err(format!("scale must be finite and non-zero, got {s}"))
+                }
+            }),
         }
     }
 }

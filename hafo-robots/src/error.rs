@@ -87,8 +87,9 @@ pub enum RobotError {
         /// Every root link, in document order.
         roots: Vec<String>,
     },
-    /// A URDF joint type this crate does not model.
-    #[error("joint `{joint}` has type `{kind}`, which is not supported (supported: revolute, continuous, prismatic, fixed; a free-flyer root is added by LoadOptions)")]
+    /// A URDF joint type this crate does not model (`floating` and `planar`, which Pinocchio supports, and
+    /// `spherical`, which urdfdom refuses too).
+    #[error("joint `{joint}` has type `{kind}`, which is not supported (supported: revolute, continuous, prismatic, fixed; a free-flyer root is added by LoadOptions: a `floating` joint from the root link can be removed from the file and replaced by LoadOptions::free_flyer())")]
     UnsupportedJointType {
         /// The joint.
         joint: String,
@@ -111,14 +112,16 @@ pub enum RobotError {
         /// The mass read (kg).
         mass: f64,
     },
-    /// A moving body with mass has a rotational inertia that is not positive definite.
-    #[error("link `{link}` (a moving body of mass {mass} kg) has a rotational inertia that is not positive definite (smallest eigenvalue {min_eigenvalue})")]
+    /// A moving body with mass has a rotational inertia that is not positive definite: its own link's inertia
+    /// has a negative principal moment beyond [`crate::InertiaTolerance`], or the body (with the fixed links
+    /// merged into it) is a point mass heavier than [`crate::LoadOptions::near_massless_mass`].
+    #[error("link `{link}` (a moving body of mass {mass} kg) has a rotational inertia that is not positive definite (smallest eigenvalue {min_eigenvalue}); see docs/reliability.md for what is tolerated")]
     InertiaNotPositiveDefinite {
-        /// The link.
+        /// The link (the one carried by the moving joint).
         link: String,
-        /// Its mass (kg).
+        /// Its mass (kg): the link's own, or the merged body's.
         mass: f64,
-        /// The smallest eigenvalue of its rotational inertia at the centre of mass (kg m^2).
+        /// The smallest eigenvalue of that rotational inertia at the centre of mass (kg m^2).
         min_eigenvalue: f64,
     },
     /// A moving joint's axis has zero length.

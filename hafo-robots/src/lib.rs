@@ -44,15 +44,57 @@
 //! * inertias: mass at the `<inertial>` origin, rotational inertia rotated into the link frame (`R I Rᵀ`);
 //! * fixed joints merge their child link's inertia into the moving parent body; a frame named after the joint
 //!   and a frame named after the link are kept (Pinocchio's frame semantics); with a fixed base the root link
-//!   merges into the world and gets only its link frame;
-//! * axes are normalised; a zero axis is an error; continuous joints are unbounded angles (nq = 1);
+//!   merges into the world and gets only its link frame (a URDF root named `world` is the usual case);
+//! * axes are normalised; a zero axis is an error; continuous joints are unbounded angles (nq = 1; Pinocchio's
+//!   (cos θ, sin θ) pair is converted by [`mod@reference`]);
 //! * `<dynamics damping friction>` become the joint's damping and Coulomb friction;
 //! * collision shapes (box, cylinder, sphere, capsule, mesh file name + scale) are named `<link>_<index>`
 //!   and stored on the moving body they end on; sizes become half sizes.
 //!
+//! ## The load report: what is tolerated
+//! Real URDF files have quirks that urdfdom and Pinocchio accept: a `<texture/>` without `filename`,
+//! mirrored meshes (negative scales), Gazebo-style 1e-6 kg roots with zero inertia, CAD inertias with a
+//! -3.5e-8 kg m² principal moment, `<transmission>` and `<gazebo>` blocks, incomplete `<inertial>`s. The
+//! loader accepts them by documented rules and lists every one in a [`LoadReport`] of [`Tolerated`] entries,
+//! returned beside the model by [`load_urdf_str_with_report`], [`load_urdf_file_with_report`],
+//! [`parse_urdf_str_with_report`] and [`RobotDescription::build_model_with_report`] (the plain loaders apply
+//! the same rules and drop the report). In short: elements the model does not use are skipped and counted;
+//! unreadable collisions and flat meshes are dropped; negative mesh scales mirror; an inertia within
+//! [`InertiaTolerance`] of a physical one is projected onto it (nearest PSD + triangle inequality, principal
+//! axes kept); a singular moving body is regularised when near-massless (a 1 mm sphere of its mass) or
+//! rod-like, refused when it is a massive point mass. The full table (quirk → behaviour → why) is
+//! `docs/reliability.md`.
+//!
+//! ```
+//! let urdf = r#"<robot name="arm">
+//!   <material name="blue"><texture/></material>
+//!   <link name="world"/>
+//!   <joint name="world_joint" type="fixed"><parent link="world"/><child link="base"/></joint>
+//!   <link name="base"><inertial><mass value="2"/>
+//!     <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
+//!   <joint name="spin" type="continuous"><parent link="base"/><child link="disc"/><axis xyz="0 0 1"/></joint>
+//!   <link name="disc">
+//!     <inertial><mass value="0.5"/>
+//!       <inertia ixx="1e-3" ixy="0" ixz="0" iyy="1e-3" iyz="0" izz="-3.5e-8"/></inertial>
+//!     <collision><geometry><mesh filename="package://arm/disc.stl" scale="-1 1 1"/></geometry></collision>
+//!   </link>
+//!   <transmission name="t"><type>SimpleTransmission</type></transmission>
+//! </robot>"#;
+//! let options = hafo_robots::LoadOptions::fixed_base();
+//! let (model, report) = hafo_robots::load_urdf_str_with_report(urdf, &options).unwrap();
+//! assert_eq!((model.nq, model.nv), (1, 1));
+//! let kinds: Vec<&str> = report.iter().map(|t| t.kind()).collect();
+//! assert_eq!(
+//!     kinds,
+//!     ["skipped_elements", "skipped_elements", "inertia_projected", "singular_inertia_regularised",
+//!      "mirrored_mesh"]
+//! );
+//! assert!(report.changes_dynamics());
+//! ```
+//!
 //! The built-in robots ([`g1_29dof`], [`h1_2`]) are tables of the robots' published figures in this crate's
 //! own format; they go through the same [`RobotDescription::build_model`], and the tests check that they give
-//! exactly the numbers of the URDF path and of Pinocchio ([`reference`]).
+//! exactly the numbers of the URDF path and of Pinocchio ([`mod@reference`]).
 //!
 //! ## MuJoCo export
 //! [`mjcf::to_mjcf`] writes a simulation set-up (a `hafo_dynamics::sim::SimModel`: this crate's model, the
@@ -72,15 +114,18 @@
 //!
 //! ## Limitations
 //! * **Mimic joints are ignored**: a joint with `<mimic>` stays an independent degree of freedom (the tag is
-//!   kept in [`MimicDescription`] for information). This is what Pinocchio's default parser does and what the
-//!   reference files assume (the H1-2 hands have 12 mimic joints).
+//!   kept in [`MimicDescription`] for information, and reported as [`Tolerated::MimicIndependent`]). This is
+//!   what Pinocchio's default parser does and what the reference files assume (the H1-2 hands have 12 mimic
+//!   joints).
 //! * **Transmissions are ignored** (`<transmission>` elements are not read); every moving joint is
 //!   directly actuated with the effort limit of its `<limit>`.
 //! * Joint types `floating`, `planar` and `spherical` are rejected with an error; a floating base is added
 //!   by [`LoadOptions`] (free flyer) instead.
+//! * A moving joint whose whole subtree is massless is rejected (`ModelError::MasslessSubtree`): its mass
+//!   matrix would be singular (Pinocchio builds such a model, and its ABA returns NaN).
 //! * Closed loops (a link with two parent joints) are rejected.
 //! * Visual elements, materials, `<calibration>`, `<safety_controller>` and Gazebo/MuJoCo extensions are
-//!   ignored; mesh files are named but not loaded.
+//!   skipped (and counted in the [`LoadReport`]); mesh files are named but not loaded.
 //! * urdf-rs's URDF 1.0 defaults apply: an absent `<limit>` attribute reads as 0 (so a revolute joint without
 //!   `effort` has an effort limit of 0).
 //! * A truly unknown joint `type` string (not one of URDF's seven) is reported by urdf-rs as a parse error
@@ -91,8 +136,10 @@ mod description;
 mod error;
 mod g1;
 mod h1_2;
+mod inertia;
 pub mod mjcf;
 pub mod reference;
+mod report;
 mod spec;
 mod table;
 mod urdf;
@@ -105,5 +152,10 @@ pub use description::{
 pub use error::{LinkRole, RobotError};
 pub use g1::{g1_29dof, g1_29dof_description, g1_29dof_with};
 pub use h1_2::{h1_2, h1_2_description, h1_2_with};
+pub use inertia::InertiaTolerance;
+pub use report::{LoadReport, Tolerated};
 pub use spec::{ActuatedJoint, GainSet, JointGroup, KeyFrames, NamedFrame, PdGains, RobotSpec};
-pub use urdf::{load_urdf_file, load_urdf_str, parse_urdf_file, parse_urdf_str};
+pub use urdf::{
+    load_urdf_file, load_urdf_file_with_report, load_urdf_str, load_urdf_str_with_report,
+    parse_urdf_file, parse_urdf_file_with_report, parse_urdf_str, parse_urdf_str_with_report,
+};

@@ -3,8 +3,14 @@
 //!
 //! A file holds a robot's joint order (`joint_names` with `joint_idx_q` / `joint_idx_v`) and samples of
 //! (q, v, a, tau) with Pinocchio's outputs. Joint orders may differ between Pinocchio and our model (the
-//! H1-2), so every vector, matrix row and column is mapped by joint name ([`IndexMap`]). The error measure is
-//! the mixed error `|ours - ref| / (1 + |ref|)`.
+//! H1-2), so every vector, matrix row and column is mapped by joint name ([`IndexMap`]). Layouts may differ
+//! too: a continuous joint is `(cos θ, sin θ)` in Pinocchio (nq 2) and `θ` here (nq 1); the map converts. The
+//! error measure is the mixed error `|ours - ref| / (1 + |ref|)`.
+//!
+//! Every joint kind of a model is handled (free flyer, revolute, prismatic, continuous; fixed bases,
+//! including a URDF root link named `world`), and a reference that does not fit the model, or is
+//! inconsistent in itself, is a [`RobotError::Reference`] naming the joint, field or sample: [`compare`]
+//! does not panic.
 //!
 //! ```no_run
 //! use hafo_robots::reference::{compare, Reference};
@@ -136,8 +142,9 @@ impl Reference {
         })
     }
 
-    /// Every vector and matrix has the size nq / nv says.
-    fn check_sizes(&self) -> Result<(), RobotError> {
+    /// Every vector and matrix has the size nq / nv says (checked by [`Reference::from_json`], and again by
+    /// [`IndexMap::new`] and [`compare`], since the fields are public).
+    pub fn check_sizes(&self) -> Result<(), RobotError> {
         let (nq, nv) = (self.nq, self.nv);
         let n = self.joint_names.len();
         if self.joint_idx_q.len() != n || self.joint_idx_v.len() != n {
@@ -145,6 +152,16 @@ impl Reference {
                 "joint_names has {n} entries but joint_idx_q has {} and joint_idx_v {}",
                 self.joint_idx_q.len(),
                 self.joint_idx_v.len()
+            )));
+        }
+        let limits = (
+            self.lower_position_limit.len(),
+            self.upper_position_limit.len(),
+        );
+        if limits != (nq, nq) {
+            return Err(bad(format!(
+                "lower_position_limit and upper_position_limit have lengths {} and {}, expected nq = {nq}",
+                limits.0, limits.1
             )));
         }
         let len = |what: &str, s: usize, got: usize, expected: usize| {
@@ -184,48 +201,136 @@ impl Reference {
     }
 }
 
+/// A continuous joint: Pinocchio's `JointModelRevoluteUnbounded` stores `(cos θ, sin θ)` (nq 2, nv 1), our
+/// model stores the angle `θ` (nq 1, nv 1).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct CosSin {
+    /// Joint name.
+    pub joint: String,
+    /// Index of `cos θ` in the file's q (`sin θ` follows it).
+    pub reference: usize,
+    /// Index of `θ` in our q.
+    pub ours: usize,
+}
+
 /// Where each reference coordinate lives in our model: `q[i]` of the file is our `q[map.q[i]]`, and so on.
+///
+/// Continuous joints differ in layout: both entries of the file's `(cos θ, sin θ)` pair map to our angle `θ`
+/// (listed in [`IndexMap::cos_sin`]); [`IndexMap::q_to_ours`] and [`IndexMap::q_to_reference`] convert.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct IndexMap {
     /// Reference q index → our q index.
     pub q: Vec<usize>,
     /// Reference v index → our v index.
     pub v: Vec<usize>,
+    /// The continuous joints, in the file's order.
+    pub cos_sin: Vec<CosSin>,
+    /// Our configuration size.
+    pub nq: usize,
+    /// Per reference q index: whether it is part of a `(cos θ, sin θ)` pair.
+    in_pair: Vec<bool>,
+}
+
+/// Per joint of the file, the number of q and v coordinates it owns (from the sorted offsets).
+fn coordinate_counts(offsets: &[usize], size: usize, what: &str) -> Result<Vec<usize>, RobotError> {
+    let mut order: Vec<usize> = (0..offsets.len()).collect();
+    order.sort_by_key(|&k| offsets[k]);
+    let mut counts = vec![0; offsets.len()];
+    for (n, &k) in order.iter().enumerate() {
+        let next = order.get(n + 1).map_or(size, |&m| offsets[m]);
+        if offsets[k] > next {
+            return Err(bad(format!(
+                "joint_idx_{what} is not a valid layout (offset {} of joint {k}, next offset {next}, size {size})",
+                offsets[k]
+            )));
+        }
+        counts[k] = next - offsets[k];
+    }
+    Ok(counts)
 }
 
 impl IndexMap {
     /// Maps the file's joints onto `model` by name. The file's `root_joint` is matched to our free-flyer joint
-    /// whatever its name. Fails if a joint is missing, its size differs, or the sizes do not match.
+    /// whatever its name; a continuous joint takes two q coordinates in the file and one in the model. Fails,
+    /// naming the joint, if a joint is missing on either side or its sizes differ.
     pub fn new(model: &Model, reference: &Reference) -> Result<IndexMap, RobotError> {
-        if model.nq != reference.nq || model.nv != reference.nv {
+        reference.check_sizes()?;
+        let continuous = model
+            .joints()
+            .iter()
+            .skip(1)
+            .filter(|j| matches!(j.kind, hd::JointKind::Continuous { .. }))
+            .count();
+        if model.nv != reference.nv || model.nq + continuous != reference.nq {
+            let note = if continuous > 0 {
+                format!(
+                    "; the model's {continuous} continuous joint(s) take 2 q coordinates each in the file, so nq = {} \
+                     was expected",
+                    model.nq + continuous
+                )
+            } else {
+                String::new()
+            };
             return Err(bad(format!(
-                "the file has nq = {}, nv = {}, the model nq = {}, nv = {} (free_flyer = {} in the file)",
+                "the file has nq = {}, nv = {}, the model nq = {}, nv = {} (free_flyer = {} in the file){note}",
                 reference.nq, reference.nv, model.nq, model.nv, reference.free_flyer
             )));
         }
+        let q_counts = coordinate_counts(&reference.joint_idx_q, reference.nq, "q")?;
+        let v_counts = coordinate_counts(&reference.joint_idx_v, reference.nv, "v")?;
         let mut q = vec![usize::MAX; reference.nq];
         let mut v = vec![usize::MAX; reference.nv];
+        let mut in_pair = vec![false; reference.nq];
+        let mut cos_sin = Vec::new();
+        let mut matched = vec![false; model.njoints()];
         for (k, name) in reference.joint_names.iter().enumerate() {
-            let joint = model
+            let (id, joint) = model
                 .joints()
                 .iter()
+                .enumerate()
                 .skip(1)
-                .find(|j| {
-                    &j.name == name
-                        || (name == "root_joint" && matches!(j.kind, hd::JointKind::FreeFlyer))
+                .find(|(_, j)| {
+                    &j.name == name || (name == "root_joint" && j.jtype == hd::JointType::FreeFlyer)
                 })
                 .ok_or_else(|| bad(format!("joint `{name}` of the file is not in the model")))?;
+            matched[id] = true;
+            let is_continuous = matches!(joint.kind, hd::JointKind::Continuous { .. });
+            let expected_q = if is_continuous { 2 } else { joint.nq };
             let (rq, rv) = (reference.joint_idx_q[k], reference.joint_idx_v[k]);
-            for i in 0..joint.nq {
-                *q.get_mut(rq + i).ok_or_else(|| {
-                    bad(format!("joint `{name}`: q index {} out of range", rq + i))
-                })? = joint.idx_q + i;
+            if q_counts[k] != expected_q || v_counts[k] != joint.nv {
+                return Err(bad(format!(
+                    "joint `{name}` has {} q and {} v coordinates in the file, but is a {} joint in the model \
+                     ({expected_q} q and {} v in Pinocchio's layout)",
+                    q_counts[k],
+                    v_counts[k],
+                    joint.kind.name(),
+                    joint.nv
+                )));
+            }
+            if is_continuous {
+                for i in 0..2 {
+                    q[rq + i] = joint.idx_q;
+                    in_pair[rq + i] = true;
+                }
+                cos_sin.push(CosSin {
+                    joint: name.clone(),
+                    reference: rq,
+                    ours: joint.idx_q,
+                });
+            } else {
+                for i in 0..joint.nq {
+                    q[rq + i] = joint.idx_q + i;
+                }
             }
             for i in 0..joint.nv {
-                *v.get_mut(rv + i).ok_or_else(|| {
-                    bad(format!("joint `{name}`: v index {} out of range", rv + i))
-                })? = joint.idx_v + i;
+                v[rv + i] = joint.idx_v + i;
             }
+        }
+        if let Some(j) = (1..model.njoints()).find(|&j| !matched[j]) {
+            return Err(bad(format!(
+                "joint `{}` of the model is not in the file",
+                model.joints()[j].name
+            )));
         }
         if let Some(i) = q.iter().position(|&i| i == usize::MAX) {
             return Err(bad(format!(
@@ -237,23 +342,69 @@ impl IndexMap {
                 "v[{i}] of the file belongs to no joint of the model"
             )));
         }
-        Ok(IndexMap { q, v })
+        Ok(IndexMap {
+            q,
+            v,
+            cos_sin,
+            nq: model.nq,
+            in_pair,
+        })
     }
 
-    /// A reference q vector in our order.
+    /// Whether reference q index `i` is one of a continuous joint's `(cos θ, sin θ)`.
+    pub fn is_cos_sin(&self, i: usize) -> bool {
+        self.in_pair.get(i).copied().unwrap_or(false)
+    }
+
+    /// A reference q vector in our order (continuous joints: `θ = atan2(sin θ, cos θ)`). Entries the map does
+    /// not reach are left at zero; a short input is read as far as it goes.
     pub fn q_to_ours(&self, q: &[f64]) -> DVector<f64> {
-        let mut out = DVector::zeros(q.len());
+        let mut out = DVector::zeros(self.nq);
         for (i, &x) in q.iter().enumerate() {
-            out[self.q[i]] = x;
+            if self.is_cos_sin(i) {
+                continue;
+            }
+            if let Some(slot) = self.q.get(i).and_then(|&k| out.get_mut(k)) {
+                *slot = x;
+            }
+        }
+        for c in &self.cos_sin {
+            if let (Some(&cos), Some(&sin), Some(slot)) = (
+                q.get(c.reference),
+                q.get(c.reference + 1),
+                out.get_mut(c.ours),
+            ) {
+                *slot = sin.atan2(cos);
+            }
+        }
+        out
+    }
+
+    /// One of our q vectors in the file's layout and order (continuous joints: `(cos θ, sin θ)`).
+    pub fn q_to_reference(&self, ours: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; self.q.len()];
+        for (i, &k) in self.q.iter().enumerate() {
+            if !self.is_cos_sin(i) {
+                out[i] = ours.get(k).copied().unwrap_or(f64::NAN);
+            }
+        }
+        for c in &self.cos_sin {
+            let theta = ours.get(c.ours).copied().unwrap_or(f64::NAN);
+            if c.reference + 1 < out.len() {
+                out[c.reference] = theta.cos();
+                out[c.reference + 1] = theta.sin();
+            }
         }
         out
     }
 
     /// A reference v-sized vector in our order.
     pub fn v_to_ours(&self, v: &[f64]) -> DVector<f64> {
-        let mut out = DVector::zeros(v.len());
+        let mut out = DVector::zeros(self.v.len());
         for (i, &x) in v.iter().enumerate() {
-            out[self.v[i]] = x;
+            if let Some(slot) = self.v.get(i).and_then(|&k| out.get_mut(k)) {
+                *slot = x;
+            }
         }
         out
     }
@@ -376,10 +527,37 @@ struct Ours {
     jacobians: Vec<DMatrix<f64>>,
 }
 
+/// Reads entry `i` of a vector of ours, or says which one is missing (the map is checked, so this is a guard
+/// against panics, not an expected path).
+fn get(v: &DVector<f64>, i: usize, what: &str) -> Result<f64, RobotError> {
+    v.get(i).copied().ok_or_else(|| {
+        bad(format!(
+            "{what}: index {i} is out of range (size {})",
+            v.len()
+        ))
+    })
+}
+
+/// Entry `(i, j)` of a matrix of ours (see [`get`]).
+fn get2(m: &DMatrix<f64>, i: usize, j: usize, what: &str) -> Result<f64, RobotError> {
+    m.get((i, j)).copied().ok_or_else(|| {
+        bad(format!(
+            "{what}: index ({i}, {j}) is out of range ({} x {})",
+            m.nrows(),
+            m.ncols()
+        ))
+    })
+}
+
 /// Compares `model` with every sample of `reference`: rnea, nle, M, aba, com, total mass, kinetic and
 /// potential energy, `integrate(q, 0.01 v)`, frame translations and rotations, LOCAL_WORLD_ALIGNED Jacobians.
 ///
-/// The free-flyer quaternion of `q_next` is compared up to sign (q and -q are the same rotation).
+/// Every joint kind of the model is handled: free flyers (the quaternion of `q_next` is compared up to sign,
+/// q and -q being the same rotation), revolute, prismatic and continuous joints (Pinocchio's `(cos θ, sin θ)`
+/// read as `θ = atan2(sin θ, cos θ)`, `q_next` compared as `(cos, sin)`; their position limits, ±1.01 on
+/// cos and sin in Pinocchio, are not compared), fixed bases, including a URDF root link named `world`. A
+/// mismatch of joints, sizes or frames, or a `(cos, sin)` pair that is not of unit norm, is a
+/// [`RobotError::Reference`]; nothing panics.
 pub fn compare(model: &Model, reference: &Reference) -> Result<ComparisonReport, RobotError> {
     let map = IndexMap::new(model, reference)?;
     let frame_ids = reference
@@ -400,11 +578,15 @@ pub fn compare(model: &Model, reference: &Reference) -> Result<ComparisonReport,
                 .ok_or_else(|| bad(format!("jacobian frame `{n}` is not in the model")))
         })
         .collect::<Result<Vec<_>, _>>()?;
-    let base_quaternion = model
+    // The file's quaternion of every free flyer (the world placeholder is not one).
+    let quaternions: Vec<usize> = model
         .joints()
         .iter()
-        .find(|j| matches!(j.kind, hd::JointKind::FreeFlyer))
-        .map(|j| j.idx_q + 3);
+        .skip(1)
+        .filter(|j| j.jtype == hd::JointType::FreeFlyer)
+        .filter_map(|j| map.q.iter().position(|&i| i == j.idx_q).map(|r| r + 3))
+        .filter(|&r| r + 4 <= reference.nq)
+        .collect();
     let names = [
         "rnea",
         "nle",
@@ -423,6 +605,18 @@ pub fn compare(model: &Model, reference: &Reference) -> Result<ComparisonReport,
     let mut acc: Vec<Accumulator> = names.iter().map(|n| Accumulator::new(n)).collect();
     let mut data = Data::new(model);
     for (s, sample) in reference.samples.iter().enumerate() {
+        // Continuous joints: the file's (cos, sin) must be a rotation.
+        for c in &map.cos_sin {
+            let (cos, sin) = (sample.q[c.reference], sample.q[c.reference + 1]);
+            let norm = cos.hypot(sin);
+            // NaN fails too.
+            if (norm - 1.0).abs().is_nan() || (norm - 1.0).abs() > 1e-6 {
+                return Err(bad(format!(
+                    "sample {s}: continuous joint `{}` has (cos, sin) = ({cos}, {sin}), of norm {norm}, not 1",
+                    c.joint
+                )));
+            }
+        }
         let ours = evaluate(model, &mut data, &map, sample, &frame_ids, &jacobian_ids)?;
         // Joint-space vectors and the mass matrix, through the index map.
         for (k, (ov, rv)) in [
@@ -435,12 +629,14 @@ pub fn compare(model: &Model, reference: &Reference) -> Result<ComparisonReport,
         {
             let a = &mut acc[[0, 1, 3][k]];
             for (i, &r) in rv.iter().enumerate() {
-                a.add(ov[map.v[i]], r, || format!("sample {s}, v[{i}]"));
+                a.add(get(ov, map.v[i], names[[0, 1, 3][k]])?, r, || {
+                    format!("sample {s}, v[{i}]")
+                });
             }
         }
         for (i, row) in sample.mass_matrix.iter().enumerate() {
             for (j, &r) in row.iter().enumerate() {
-                acc[2].add(ours.mass_matrix[(map.v[i], map.v[j])], r, || {
+                acc[2].add(get2(&ours.mass_matrix, map.v[i], map.v[j], "M")?, r, || {
                     format!("sample {s}, M[{i}][{j}]")
                 });
             }
@@ -460,20 +656,18 @@ pub fn compare(model: &Model, reference: &Reference) -> Result<ComparisonReport,
         acc[7].add(ours.potential_energy, sample.potential_energy, || {
             format!("sample {s}")
         });
-        // Integration, with the quaternion's sign aligned.
-        let mut q_next = ours.q_next.clone();
-        if let Some(iq) = base_quaternion {
-            let dot: f64 = (0..4)
-                .map(|k| q_next[iq + k] * sample.q_next[reference_index(&map.q, iq + k)])
-                .sum();
+        // Integration, in the file's layout, with each quaternion's sign aligned.
+        let mut q_next = map.q_to_reference(ours.q_next.as_slice());
+        for &r in &quaternions {
+            let dot: f64 = (0..4).map(|k| q_next[r + k] * sample.q_next[r + k]).sum();
             if dot < 0.0 {
                 for k in 0..4 {
-                    q_next[iq + k] = -q_next[iq + k];
+                    q_next[r + k] = -q_next[r + k];
                 }
             }
         }
-        for (i, &r) in sample.q_next.iter().enumerate() {
-            acc[8].add(q_next[map.q[i]], r, || format!("sample {s}, q_next[{i}]"));
+        for (i, (&o, &r)) in q_next.iter().zip(&sample.q_next).enumerate() {
+            acc[8].add(o, r, || format!("sample {s}, q_next[{i}]"));
         }
         // Frames.
         for (f, name) in reference.frames.iter().enumerate() {
@@ -500,14 +694,14 @@ pub fn compare(model: &Model, reference: &Reference) -> Result<ComparisonReport,
             };
             for (row, values) in jr.iter().enumerate() {
                 for (col, &r) in values.iter().enumerate() {
-                    acc[11].add(ours.jacobians[f][(row, map.v[col])], r, || {
-                        format!("sample {s}, J_{name}[{row}][{col}]")
-                    });
+                    let o = get2(&ours.jacobians[f], row, map.v[col], "jacobian")?;
+                    acc[11].add(o, r, || format!("sample {s}, J_{name}[{row}][{col}]"));
                 }
             }
         }
     }
-    // Position limits of the joints (Pinocchio writes ±f64::MAX for unbounded coordinates: skipped).
+    // Position limits of the joints (Pinocchio writes ±f64::MAX for unbounded coordinates: skipped; the
+    // (cos, sin) of continuous joints have no counterpart in the angle: skipped).
     let lower = model.lower_position_limit();
     let upper = model.upper_position_limit();
     for (i, (&rl, &ru)) in reference
@@ -516,21 +710,23 @@ pub fn compare(model: &Model, reference: &Reference) -> Result<ComparisonReport,
         .zip(&reference.upper_position_limit)
         .enumerate()
     {
+        if map.is_cos_sin(i) {
+            continue;
+        }
         if rl.abs() < 1e300 {
-            acc[12].add(lower[map.q[i]], rl, || format!("lower[{i}]"));
+            acc[12].add(get(lower, map.q[i], "lower limits")?, rl, || {
+                format!("lower[{i}]")
+            });
         }
         if ru.abs() < 1e300 {
-            acc[12].add(upper[map.q[i]], ru, || format!("upper[{i}]"));
+            acc[12].add(get(upper, map.q[i], "upper limits")?, ru, || {
+                format!("upper[{i}]")
+            });
         }
     }
     Ok(ComparisonReport {
         quantities: acc.into_iter().map(|a| a.q).collect(),
     })
-}
-
-/// The reference index whose image under `map` is `ours`.
-fn reference_index(map: &[usize], ours: usize) -> usize {
-    map.iter().position(|&i| i == ours).unwrap_or(ours)
 }
 
 /// Runs our algorithms on one sample (inputs mapped into our joint order).
@@ -577,11 +773,9 @@ fn evaluate(
     let mut jacobians = Vec::with_capacity(jacobian_ids.len());
     for &f in jacobian_ids {
         hd::frame_jacobian(model, data, q, f, hd::ReferenceFrame::LocalWorldAligned)?;
-        jacobians.push(DMatrix::from_iterator(
-            6,
-            model.nv,
-            data.frame_jacobian.iter().copied(),
-        ));
+        jacobians.push(DMatrix::from_fn(6, model.nv, |r, c| {
+            data.frame_jacobian[(r, c)]
+        }));
     }
     Ok(Ours {
         rnea,
