@@ -3,11 +3,12 @@
 //!
 //! `cargo run --release --example evaluate_g1 -- [--policy runs/train_g1/policy.json | --zero-actions]
 //! [--protocol hand-loads|suspension|thrust|all] [--envs N] [--seconds T] [--seed S] [--threads K]
-//! [--alpha A] [--random-directions]`
+//! [--alpha A] [--random-directions] [--motions PATH]`
 //!
 //! Without `--policy` the shipped policy is evaluated; `--zero-actions` sets every action to zero (legs at the
 //! default pose, arms open-loop on the reference). The environment configuration is read from `env_config.json`
-//! beside the policy. Output: one line per case, `protocol case metric=mean±std ...` (docs/reproducing.md
+//! beside the policy; `--motions PATH` plays arm motions from a file or folder (docs/reproducing.md, "Arm
+//! motions") instead of the motions or sinusoids recorded there. Output: one line per case, `protocol case metric=mean±std ...` (docs/reproducing.md
 //! explains the metrics).
 
 use std::path::PathBuf;
@@ -17,6 +18,7 @@ use hafo::eval::{
     hand_loads, suspension, thrust_tolerance, CaseResult, Controller, EvalConfig, ExportedPolicy,
     HandForceDirection, MeanStd, ThrustMode, ZeroActions,
 };
+use hafo::motion::MotionConfig;
 
 /// The policy shipped with the repository.
 const SHIPPED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/policies/g1_hafo/policy.json");
@@ -31,6 +33,7 @@ struct Args {
     threads: usize,
     random_directions: bool,
     alpha: f64,
+    motions: Option<PathBuf>,
 }
 
 fn parse_args() -> Result<Args, String> {
@@ -44,6 +47,7 @@ fn parse_args() -> Result<Args, String> {
         threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
         random_directions: false,
         alpha: 1.0,
+        motions: None,
     };
     let argv: Vec<String> = std::env::args().skip(1).collect();
     let mut it = argv.iter();
@@ -77,9 +81,10 @@ fn parse_args() -> Result<Args, String> {
                     .map_err(|e| format!("--alpha {value}: {e}"))?
             }
             "--threads" => a.threads = int(&value)?.max(1) as usize,
+            "--motions" => a.motions = Some(PathBuf::from(value)),
             other => {
                 return Err(format!(
-                    "unknown flag {other} (use --policy --zero-actions --protocol --envs --seconds --seed --threads --alpha --random-directions)"
+                    "unknown flag {other} (use --policy --zero-actions --protocol --envs --seconds --seed --threads --alpha --random-directions --motions)"
                 ))
             }
         }
@@ -149,6 +154,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             Box::new(ZeroActions)
         }
     };
+    // Arm motions: the flag's path (with the recorded filter settings, if any), else what env_config.json says.
+    if let Some(path) = &args.motions {
+        let recorded = env.motions.take().unwrap_or_default();
+        env.motions = Some(MotionConfig {
+            path: path.clone(),
+            ..recorded
+        });
+    }
+    match &env.motions {
+        Some(m) => println!("# arm motions: {}", m.path.display()),
+        None => println!("# arm motions: random sinusoids (no --motions)"),
+    }
     let cfg = EvalConfig {
         num_envs: args.envs,
         seconds: args.seconds,

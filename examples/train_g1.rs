@@ -42,11 +42,12 @@ struct Args {
     solver: Option<(usize, Option<f64>)>,
     eval_envs: usize,
     eval: bool,
+    motions: Option<PathBuf>,
 }
 
 const FLAGS: &str =
     "--preset --minutes --iterations --envs --seed --threads --out --resume --hidden --epochs \
-                     --mini-batches --steps --lr --entropy --init-std --solver --eval-envs --no-eval";
+                     --mini-batches --steps --lr --entropy --init-std --solver --eval-envs --no-eval --motions";
 
 /// Parses `--flag value` pairs; unknown flags and bad values are errors.
 fn parse_args() -> Result<Args, String> {
@@ -69,6 +70,7 @@ fn parse_args() -> Result<Args, String> {
         solver: None,
         eval_envs: 16,
         eval: true,
+        motions: None,
     };
     let argv: Vec<String> = std::env::args().skip(1).collect();
     let mut it = argv.iter();
@@ -138,6 +140,7 @@ fn parse_args() -> Result<Args, String> {
                 a.solver = Some((sweeps, tol));
             }
             "--eval-envs" => a.eval_envs = int(&value)?,
+            "--motions" => a.motions = Some(PathBuf::from(value)),
             other => return Err(format!("unknown flag {other} (use {FLAGS})")),
         }
     }
@@ -207,6 +210,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             ppo.agent_entropy_coefs = e.clone();
         }
     }
+    cfg.env.motions = args.motions.clone().map(hafo::motion::MotionConfig::new);
     std::fs::write(
         args.out.join("env_config.json"),
         serde_json::to_string_pretty(&cfg.env)?,

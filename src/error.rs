@@ -68,6 +68,10 @@ pub enum HafoError {
         /// The value.
         value: f32,
     },
+    /// The arm motions could not be loaded (the message names the file, and for text files the line and
+    /// column).
+    #[error("motions: {0}")]
+    Motion(#[from] crate::motion::MotionError),
     /// A thread pool could not be built.
     #[error("thread pool: {0}")]
     ThreadPool(String),

@@ -1,7 +1,8 @@
 //! `hafo`: the glue of hafo-rs. Re-exports the workspace crates and provides the HAFO G1 training
 //! environment ([`env::HafoG1Env`], a [`hafo_ppo::VecEnv`] with exact checkpoint/resume of its state) and the
 //! paper's simulation evaluation protocols ([`eval`]: Table 1 hand loads, Table 2 suspension, Figure 4
-//! thrusts) for exported policies, and the robot standing under PD from its default pose ([`stand`]: the MuJoCo
+//! thrusts) for exported policies, the arm-motion library of the upper-body reference ([`motion`]: retargeted
+//! motion files, resampled, feasibility-filtered, sampled per episode), and the robot standing under PD from its default pose ([`stand`]: the MuJoCo
 //! comparison set-up).
 pub use hafo_dynamics as dynamics;
 pub use hafo_forces as forces;
@@ -14,6 +15,7 @@ pub mod deploy;
 pub mod env;
 pub mod error;
 pub mod eval;
+pub mod motion;
 pub mod presets;
 pub mod stand;
 

@@ -43,8 +43,12 @@ pub struct HafoEnvConfig {
     pub base_height_target: f64,
     /// Progressive imitation (the α ramp of the upper reference).
     pub imitation: ImitationConfig,
-    /// Random arm reference trajectories.
+    /// Random arm reference trajectories (the built-in sinusoids; also the limit margin and the static-pose
+    /// probability of motion clips).
     pub reference: ReferenceConfig,
+    /// Arm motions from files (a file or a folder, see [`crate::motion`]): each episode plays a clip of the
+    /// library instead of the sinusoids. `None` (default): the built-in sinusoids of `reference`.
+    pub motions: Option<crate::motion::MotionConfig>,
     /// Velocity and stand commands.
     pub commands: CommandConfig,
     /// Failure conditions.
@@ -125,6 +129,7 @@ impl Default for HafoEnvConfig {
             base_height_target: 0.78,
             imitation: ImitationConfig::default(),
             reference: ReferenceConfig::default(),
+            motions: None,
             commands: CommandConfig::default(),
             termination: TerminationConfig::default(),
             reset: ResetConfig::default(),
@@ -209,10 +214,11 @@ impl Default for ImitationConfig {
     }
 }
 
-/// Random arm reference motions. No motion-capture data is available offline, so each environment draws, at
-/// every reset, a smooth trajectory per arm joint: `q_ref(t) = c + Σₖ Aₖ sin(2π fₖ t + φₖ)`, kept inside the
-/// joint limits (shrunk by `limit_margin`) by construction (`Σ|Aₖ|` never exceeds the distance from `c` to the
-/// nearer limit). With probability `static_probability` the pose is held fixed (FALCON's
+/// Random arm reference motions, the built-in reference when [`HafoEnvConfig::motions`] is `None` (no motion
+/// files are shipped; `limit_margin` and `static_probability` apply to motion clips too). Each environment
+/// draws, at every reset, a smooth trajectory per arm joint: `q_ref(t) = c + Σₖ Aₖ sin(2π fₖ t + φₖ)`, kept
+/// inside the joint limits (shrunk by `limit_margin`) by construction (`Σ|Aₖ|` never exceeds the distance from
+/// `c` to the nearer limit). With probability `static_probability` the pose is held fixed (FALCON's
 /// `fix_upper_body_prob` 0.3).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -544,6 +550,9 @@ impl HafoEnvConfig {
             ));
         }
         check_prob("reference.static_probability", r.static_probability)?;
+        if let Some(m) = &self.motions {
+            m.validate()?;
+        }
         let c = &self.commands;
         check_range("commands.lin_vel_x", c.lin_vel_x, f64::NEG_INFINITY)?;
         check_range("commands.lin_vel_y", c.lin_vel_y, f64::NEG_INFINITY)?;

@@ -28,8 +28,10 @@
 //! clipped at effort × 0.9.
 //!
 //! ## Arm references
-//! No motion-capture data is available offline: each episode draws smooth random arm trajectories inside the joint
-//! limits (sums of random sinusoids, seeded per environment), see [`reference`].
+//! With [`HafoEnvConfig::motions`] set, each episode plays a clip of a [`MotionLibrary`] of retargeted motions
+//! (loaded once, feasibility-filtered, resampled to the policy rate; [`crate::motion`]) from a random start frame.
+//! Without it (the default), each episode draws smooth random arm trajectories inside the joint limits (sums of
+//! random sinusoids, seeded per environment), see [`reference`].
 //!
 //! ## Failures
 //! A simulation [`StepError`](hafo_dynamics::sim::StepError) (or a force/reward model rejecting a non-finite
@@ -61,6 +63,8 @@ pub mod robot;
 pub mod scenario;
 mod state;
 
+use std::sync::Arc;
+
 use hafo_forces::{env_seed, ForceCurriculum};
 use hafo_ppo::{AgentSpec, EnvSpec, ObsGroupSpec, StepBuffers, VecEnv};
 use hafo_rewards::{PenaltyCurriculum, RewardModel, RewardTerm, TermValues};
@@ -75,6 +79,7 @@ pub use robot::{RobotLayout, NUM_JOINTS, NUM_LOWER, NUM_UPPER};
 pub use scenario::{Scenario, Thrust};
 
 use crate::error::HafoError;
+use crate::motion::{ArmSpec, ClipCursor, MotionLibrary};
 use state::EnvState;
 
 /// Offsets of the observation blocks.
@@ -143,6 +148,8 @@ pub(crate) struct Context<'a> {
     pub rewards: &'a RewardModel,
     /// Per-term reward factors of the penalty curriculum.
     pub term_factors: &'a TermValues,
+    /// The arm-motion library, when one is configured.
+    pub motions: Option<&'a MotionLibrary>,
 }
 
 /// A batch of HAFO G1 environments (see the module docs).
@@ -156,6 +163,8 @@ pub struct HafoG1Env {
     penalty: PenaltyCurriculum,
     term_factors: TermValues,
     envs: Vec<EnvState>,
+    /// The arm-motion library (shared, immutable), when [`HafoEnvConfig::motions`] is set.
+    motions: Option<Arc<MotionLibrary>>,
     pool: Option<rayon::ThreadPool>,
     sim_errors: u64,
     last_failure: Option<String>,
@@ -227,6 +236,24 @@ impl HafoG1Env {
         let imitation = ForceCurriculum::new(cfg.imitation.curriculum, n)?;
         let penalty = PenaltyCurriculum::new(cfg.penalty_curriculum.clone())?;
         let term_factors = penalty.multipliers();
+        // The arm motions: read once per process for the same files and settings (the evaluation protocols
+        // build one environment each), the report printed when the files were read.
+        let motions = match &cfg.motions {
+            None => None,
+            Some(m) => {
+                let arm = ArmSpec::new(&spec_robot, &layout.names[NUM_LOWER..])?;
+                let (lib, fresh) = MotionLibrary::load_shared(
+                    m,
+                    &arm,
+                    cfg.policy_dt(),
+                    cfg.reference.limit_margin,
+                )?;
+                if fresh {
+                    eprintln!("motions {}: {}", m.path.display(), lib.report());
+                }
+                Some(lib)
+            }
+        };
         let envs = models
             .into_iter()
             .enumerate()
@@ -290,6 +317,7 @@ impl HafoG1Env {
             penalty,
             term_factors,
             envs,
+            motions,
             pool,
             sim_errors: 0,
             last_failure: None,
@@ -308,6 +336,20 @@ impl HafoG1Env {
     #[must_use]
     pub fn layout(&self) -> &RobotLayout {
         &self.layout
+    }
+
+    /// The arm-motion library, when [`HafoEnvConfig::motions`] is set.
+    #[must_use]
+    pub fn motions(&self) -> Option<&Arc<MotionLibrary>> {
+        self.motions.as_ref()
+    }
+
+    /// The clip and start frame environment `i`'s episode plays (`None` with the built-in sinusoids).
+    ///
+    /// # Errors
+    /// [`HafoError::BadEnvIndex`].
+    pub fn arm_clip(&self, i: usize) -> Result<Option<ClipCursor>, HafoError> {
+        Ok(self.env(i)?.clip())
     }
 
     /// The force curriculum (one level per environment).
@@ -479,6 +521,7 @@ impl HafoG1Env {
             layout: &self.layout,
             rewards: &self.rewards,
             term_factors: &self.term_factors,
+            motions: self.motions.as_deref(),
         };
         let e = self
             .envs
@@ -507,6 +550,7 @@ impl HafoG1Env {
             layout: &self.layout,
             rewards: &self.rewards,
             term_factors: &self.term_factors,
+            motions: self.motions.as_deref(),
         };
         let envs = &mut self.envs;
         Self::install(&self.pool, || {
@@ -561,6 +605,9 @@ struct BatchSnapshot {
     penalty: PenaltyCurriculum,
     sim_errors: u64,
     first_reset: bool,
+    /// [`MotionLibrary::fingerprint`] of the library the state was saved with (absent: none).
+    #[serde(default)]
+    motions: Option<u64>,
     envs: Vec<state::EnvSnapshot>,
 }
 
@@ -586,6 +633,7 @@ impl VecEnv for HafoG1Env {
             penalty: self.penalty.clone(),
             sim_errors: self.sim_errors,
             first_reset: self.first_reset,
+            motions: self.motions.as_ref().map(|m| m.fingerprint()),
             envs: self.envs.iter().map(|e| e.snapshot()).collect(),
         };
         serde_json::to_vec(&snap).ok()
@@ -615,11 +663,21 @@ impl VecEnv for HafoG1Env {
                 snap.seed, self.cfg.seed
             )));
         }
+        let configured = self.motions.as_ref().map(|m| m.fingerprint());
+        if snap.motions != configured {
+            let name = |f: Option<u64>| f.map_or("none".to_string(), |f| format!("{f:016x}"));
+            return Err(bad(format!(
+                "motion library {} saved, {} configured",
+                name(snap.motions),
+                name(configured)
+            )));
+        }
         let ctx = Context {
             cfg: &self.cfg,
             layout: &self.layout,
             rewards: &self.rewards,
             term_factors: &self.term_factors,
+            motions: self.motions.as_deref(),
         };
         for (e, s) in self.envs.iter_mut().zip(snap.envs) {
             e.restore(s, &ctx)?;
@@ -677,6 +735,7 @@ impl VecEnv for HafoG1Env {
             layout: &self.layout,
             rewards: &self.rewards,
             term_factors: &self.term_factors,
+            motions: self.motions.as_deref(),
         };
         // Physics, forces and rewards, in parallel over environments.
         let envs = &mut self.envs;

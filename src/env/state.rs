@@ -19,6 +19,7 @@ use super::robot::{uniform, NUM_JOINTS, NUM_LOWER, NUM_UPPER};
 use super::scenario::Scenario;
 use super::{layout as ix, Context, ACTOR_OBS_DIM, CRITIC_OBS_DIM};
 use crate::error::HafoError;
+use crate::motion::ClipCursor;
 
 use super::OBSERVATION_CLIP as OBS_CLIP;
 /// Foot points (foot-body frame) whose left/right distances feed the feet-parallel term: heel, ankle, toe.
@@ -36,7 +37,10 @@ pub(crate) struct EnvState {
     command: [f64; 3],
     stand: bool,
     // Reference and actions.
+    /// The sinusoid reference (used when no motion library is configured).
     reference: ArmReference,
+    /// The episode's clip of the motion library (when one is configured).
+    clip: Option<ClipCursor>,
     /// The arm reference at the current time (before the α blend).
     pub ref_raw: [f64; NUM_UPPER],
     ref_alpha: [f64; NUM_UPPER],
@@ -119,6 +123,9 @@ pub(crate) struct EnvSnapshot {
     command: [f64; 3],
     stand: bool,
     reference: ArmReference,
+    /// Absent in states saved before motion libraries existed.
+    #[serde(default)]
+    clip: Option<ClipCursor>,
     ref_raw: [f64; NUM_UPPER],
     ref_alpha: [f64; NUM_UPPER],
     applied_reference: [f64; NUM_UPPER],
@@ -213,6 +220,7 @@ impl EnvState {
             command: [0.0; 3],
             stand: true,
             reference,
+            clip: None,
             ref_raw: [0.0; NUM_UPPER],
             ref_alpha: [0.0; NUM_UPPER],
             applied_reference: [0.0; NUM_UPPER],
@@ -302,6 +310,11 @@ impl EnvState {
         self.time
     }
 
+    /// The episode's clip of the motion library, if one is configured.
+    pub fn clip(&self) -> Option<ClipCursor> {
+        self.clip
+    }
+
     /// The state that carries over between steps (see [`EnvSnapshot`]).
     pub fn snapshot(&self) -> EnvSnapshot {
         let pd = &self.sd.pd;
@@ -321,6 +334,7 @@ impl EnvState {
             command: self.command,
             stand: self.stand,
             reference: self.reference.clone(),
+            clip: self.clip,
             ref_raw: self.ref_raw,
             ref_alpha: self.ref_alpha,
             applied_reference: self.applied_reference,
@@ -372,6 +386,15 @@ impl EnvState {
                 expected: nq,
             });
         }
+        if let Some(c) = &s.clip {
+            if !ctx.motions.is_some_and(|lib| lib.contains(c)) {
+                return Err(HafoError::InvalidConfig {
+                    field: "saved environment state",
+                    value: format!("{c:?}"),
+                    reason: "not a clip of the configured motion library",
+                });
+            }
+        }
         self.sd.q.as_mut_slice().copy_from_slice(&s.q);
         self.sd.v.as_mut_slice().copy_from_slice(&s.v);
         self.sd.time = s.sim_time;
@@ -386,6 +409,7 @@ impl EnvState {
         self.command = s.command;
         self.stand = s.stand;
         self.reference = s.reference;
+        self.clip = s.clip;
         self.ref_raw = s.ref_raw;
         self.ref_alpha = s.ref_alpha;
         self.applied_reference = s.applied_reference;
@@ -426,6 +450,31 @@ impl EnvState {
         Ok(())
     }
 
+    /// The arm reference at episode time `t` into `q` (and its velocity into `v`): the episode's clip when a
+    /// motion library is configured, else the sinusoids.
+    fn reference_at(
+        &self,
+        ctx: &Context,
+        t: f64,
+        q: &mut [f64; NUM_UPPER],
+        v: Option<&mut [f64; NUM_UPPER]>,
+    ) {
+        match (&self.clip, ctx.motions) {
+            (Some(c), Some(lib)) => {
+                lib.position(c, t, q);
+                if let Some(v) = v {
+                    lib.velocity(c, t, v);
+                }
+            }
+            _ => {
+                self.reference.position(t, q);
+                if let Some(v) = v {
+                    self.reference.velocity(t, v);
+                }
+            }
+        }
+    }
+
     /// Progressive-imitation gain α at the current episode time.
     fn alpha(&self, ctx: &Context) -> f64 {
         let im = &ctx.cfg.imitation;
@@ -460,17 +509,29 @@ impl EnvState {
             self.sd.pd.v_target[a] = 0.0;
             self.sd.pd.tau_ff[a] = 0.0;
         }
-        // A new arm reference, then the robot: lower joints default × U(scale), arms on the reference.
-        self.reference = ArmReference::sample(
-            &cfg.reference,
-            &lay.default[NUM_LOWER..],
-            &lay.lower[NUM_LOWER..],
-            &lay.upper[NUM_LOWER..],
-            &mut self.rng,
-        );
-        let mut ref_v = [0.0; NUM_UPPER];
-        self.reference.position(0.0, &mut self.ref_raw);
-        self.reference.velocity(0.0, &mut ref_v);
+        // A new arm reference (a clip and start of the motion library, else new sinusoids), then the robot:
+        // lower joints default × U(scale), arms on the reference.
+        match ctx.motions {
+            Some(lib) => {
+                self.clip = Some(lib.sample(
+                    &mut self.rng,
+                    cfg.episode_length_s,
+                    cfg.reference.static_probability,
+                ));
+            }
+            None => {
+                self.reference = ArmReference::sample(
+                    &cfg.reference,
+                    &lay.default[NUM_LOWER..],
+                    &lay.lower[NUM_LOWER..],
+                    &lay.upper[NUM_LOWER..],
+                    &mut self.rng,
+                );
+            }
+        }
+        let (mut ref_q, mut ref_v) = ([0.0; NUM_UPPER], [0.0; NUM_UPPER]);
+        self.reference_at(ctx, 0.0, &mut ref_q, Some(&mut ref_v));
+        self.ref_raw = ref_q;
         let q = &mut self.sd.q;
         let v = &mut self.sd.v;
         q.fill(0.0);
@@ -819,7 +880,9 @@ impl EnvState {
         let (cfg, lay) = (ctx.cfg, ctx.layout);
         readout::refresh(&self.sm, &mut self.sd);
         // ref_α = q₀ + α (q_ref − q₀) with q₀ the measured arm.
-        self.reference.position(self.time, &mut self.ref_raw);
+        let mut ref_q = [0.0; NUM_UPPER];
+        self.reference_at(ctx, self.time, &mut ref_q, None);
+        self.ref_raw = ref_q;
         let alpha = self.alpha(ctx);
         for k in 0..NUM_UPPER {
             let q0 = self.sd.q[lay.idx_q[NUM_LOWER + k]];
