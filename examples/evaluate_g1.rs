@@ -2,7 +2,7 @@
 //! policy exported by `train_g1`, on the policy shipped in `policies/g1_hafo/`, or on the zero-action baseline:
 //!
 //! `cargo run --release --example evaluate_g1 -- [--policy runs/train_g1/policy.json | --zero-actions]
-//! [--protocol hand-loads|suspension|thrust|all] [--envs N] [--seconds T] [--seed S] [--threads K]
+//! [--protocol hand-loads|suspension|thrust|none|all] [--envs N] [--seconds T] [--seed S] [--threads K]
 //! [--alpha A] [--random-directions] [--motions PATH]`
 //!
 //! Without `--policy` the shipped policy is evaluated; `--zero-actions` sets every action to zero (legs at the
@@ -89,9 +89,9 @@ fn parse_args() -> Result<Args, String> {
             }
         }
     }
-    if !["hand-loads", "suspension", "thrust", "all"].contains(&a.protocol.as_str()) {
+    if !["hand-loads", "suspension", "thrust", "none", "all"].contains(&a.protocol.as_str()) {
         return Err(format!(
-            "--protocol {}: use hand-loads, suspension, thrust or all",
+            "--protocol {}: use hand-loads, suspension, thrust, none or all",
             a.protocol
         ));
     }
@@ -185,6 +185,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         };
         for (f, r) in hand_loads(controller.as_mut(), &cfg, &[10.0, 30.0, 50.0], dir)? {
             line("table1", &format!("hand_force_{f}N"), &r);
+        }
+    }
+    if args.protocol == "none" {
+        // No external force at all: the Table 1 set-up at 0 N (what the policy does on its own).
+        for (_, r) in hand_loads(controller.as_mut(), &cfg, &[0.0], HandForceDirection::Down)? {
+            line("none", "no_force", &r);
         }
     }
     if all || args.protocol == "suspension" {
