@@ -9,9 +9,8 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use hafo::env::HafoG1Env;
-use hafo::ppo::{Runner, RunnerConfig};
-use hafo::presets::Preset;
+#[allow(dead_code)] // this file uses only the shared tiny policy
+mod common;
 
 fn check(policy: &Path, out: &Path) {
     let written = hafo::deploy::write_onnx_case(policy, out, 1000, 1).unwrap();
@@ -52,21 +51,7 @@ fn check(policy: &Path, out: &Path) {
 #[test]
 fn exported_policy_onnx_matches_rust_inference_in_onnxruntime() {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("onnx_trained");
-    let mut cfg = Preset::Cpu.configs(2, 1);
-    cfg.train.ppo.num_steps_per_env = 8;
-    cfg.train.ppo.num_mini_batches = 2;
-    for a in &mut cfg.train.agents {
-        a.actor_hidden = vec![32, 16];
-        a.critic_hidden = vec![32, 16];
-    }
-    let env = HafoG1Env::new(cfg.env).unwrap();
-    let runner_cfg = RunnerConfig {
-        log_dir: Some(dir.clone()),
-        print_interval: 0,
-        ..RunnerConfig::default()
-    };
-    let mut runner = Runner::new(env, cfg.train, runner_cfg).unwrap();
-    runner.learn(1).unwrap();
+    common::tiny_trained_policy(&dir);
     check(&dir.join("policy.json"), &dir.join("onnx"));
 }
 

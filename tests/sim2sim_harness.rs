@@ -9,11 +9,11 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+#[allow(dead_code)] // this file uses only the shared tiny policy
+mod common;
+
 use hafo::deploy::{export_onnx, DeploySpec};
-use hafo::env::HafoG1Env;
 use hafo::eval::{hand_loads, EvalConfig, HandForceDirection, ZeroActions};
-use hafo::ppo::{Runner, RunnerConfig};
-use hafo::presets::Preset;
 use hafo::robots::mjcf::{to_mjcf, MjcfOptions};
 use hafo::stand::{sim_model, StandSetup};
 
@@ -54,22 +54,7 @@ fn field(line: &str, key: &str) -> f64 {
 
 /// A policy trained for one short iteration, with its deploy files, and our G1 as MJCF.
 fn setup(dir: &Path) -> (PathBuf, PathBuf) {
-    let mut cfg = Preset::Cpu.configs(2, 1);
-    cfg.train.ppo.num_steps_per_env = 8;
-    cfg.train.ppo.num_mini_batches = 2;
-    for a in &mut cfg.train.agents {
-        a.actor_hidden = vec![32, 16];
-        a.critic_hidden = vec![32, 16];
-    }
-    let env_cfg = cfg.env.clone();
-    let env = HafoG1Env::new(cfg.env).unwrap();
-    let runner_cfg = RunnerConfig {
-        log_dir: Some(dir.to_path_buf()),
-        print_interval: 0,
-        ..RunnerConfig::default()
-    };
-    let mut runner = Runner::new(env, cfg.train, runner_cfg).unwrap();
-    runner.learn(1).unwrap();
+    let env_cfg = common::tiny_trained_policy(dir);
     std::fs::write(
         dir.join("env_config.json"),
         serde_json::to_string_pretty(&env_cfg).unwrap(),
