@@ -27,8 +27,9 @@ pub enum Preset {
     Paper,
     /// Meant to learn fastest per wall-clock second on a 2-core CPU (docs/reproducing.md lists every deviation
     /// from [`Preset::Paper`] with what was measured): networks [256, 128, 64], 1024 environments, observation
-    /// normalisation, force-level and α steps of +0.05 / −0.1 per episode, a penalty-curriculum horizon scaled to
-    /// the environment count.
+    /// normalisation, force-level and α steps of +0.05 / −0.05 per episode, a penalty-curriculum horizon scaled to
+    /// the environment count, the ω_xy penalty among the scaled terms, initial σ 0.5 / 0.6, upper-body entropy
+    /// 0.001, contact tolerance 1e-3 and a reset twist of ±0.1.
     Cpu,
 }
 
@@ -105,6 +106,11 @@ impl Preset {
             // Stop the contact sweeps at a force change of 1e-3 of the largest force (0.3 N standing) instead
             // of 1e-4: 86 % of the solves then converge (49 % before) and the env steps 28 % faster.
             env.solver.tol = 1e-3;
+            // FALCON resets the root with a twist of U(−0.5, 0.5) in all six components. After an hour on the
+            // CPU the policy fell in 56 % of force-free episodes from that reset (0 % from a still one), every
+            // one of them within 1.5 s, and these falls held the length-driven curricula near one long episode
+            // in two; the horizontal velocity alone (±0.5 m/s) made 47 % fall. The CPU run starts at ±0.1.
+            env.reset.root_velocity = 0.1;
         }
         let (hidden, ppo) = match self {
             Self::Paper => (vec![512, 256, 128], PpoConfig::default()),
