@@ -152,6 +152,20 @@ pub(crate) struct Context<'a> {
     pub motions: Option<&'a MotionLibrary>,
 }
 
+/// The [`Context`] of a [`HafoG1Env`], borrowing only the fields it names so that `envs` stays free to
+/// borrow mutably beside it.
+macro_rules! context {
+    ($env:expr) => {
+        Context {
+            cfg: &$env.cfg,
+            layout: &$env.layout,
+            rewards: &$env.rewards,
+            term_factors: &$env.term_factors,
+            motions: $env.motions.as_deref(),
+        }
+    };
+}
+
 /// A batch of HAFO G1 environments (see the module docs).
 pub struct HafoG1Env {
     cfg: HafoEnvConfig,
@@ -516,13 +530,7 @@ impl HafoG1Env {
             });
         }
         let num_envs = self.envs.len();
-        let ctx = Context {
-            cfg: &self.cfg,
-            layout: &self.layout,
-            rewards: &self.rewards,
-            term_factors: &self.term_factors,
-            motions: self.motions.as_deref(),
-        };
+        let ctx = context!(self);
         let e = self
             .envs
             .get_mut(i)
@@ -545,13 +553,7 @@ impl HafoG1Env {
     /// parallel.
     fn reset_and_observe(&mut self, all: bool, random_len: bool) {
         let (levels, alphas) = (self.curriculum.levels(), self.imitation.levels());
-        let ctx = Context {
-            cfg: &self.cfg,
-            layout: &self.layout,
-            rewards: &self.rewards,
-            term_factors: &self.term_factors,
-            motions: self.motions.as_deref(),
-        };
+        let ctx = context!(self);
         let envs = &mut self.envs;
         Self::install(&self.pool, || {
             envs.par_iter_mut().for_each(|e| {
@@ -672,13 +674,7 @@ impl VecEnv for HafoG1Env {
                 name(configured)
             )));
         }
-        let ctx = Context {
-            cfg: &self.cfg,
-            layout: &self.layout,
-            rewards: &self.rewards,
-            term_factors: &self.term_factors,
-            motions: self.motions.as_deref(),
-        };
+        let ctx = context!(self);
         for (e, s) in self.envs.iter_mut().zip(snap.envs) {
             e.restore(s, &ctx)?;
         }
@@ -730,13 +726,7 @@ impl VecEnv for HafoG1Env {
                 }
             }
         }
-        let ctx = Context {
-            cfg: &self.cfg,
-            layout: &self.layout,
-            rewards: &self.rewards,
-            term_factors: &self.term_factors,
-            motions: self.motions.as_deref(),
-        };
+        let ctx = context!(self);
         // Physics, forces and rewards, in parallel over environments.
         let envs = &mut self.envs;
         Self::install(&self.pool, || {
