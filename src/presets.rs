@@ -100,6 +100,12 @@ impl Preset {
             pc.ema_horizon = (pc.ema_horizon * num_envs as f64 / 4096.0).max(1.0);
             pc.up_rate = 3e-4;
             pc.down_rate = 3e-4;
+            // FALCON raises the penalties while the running length is above 210 steps (42 % of the 10 s
+            // limit) and lowers them only below 40. On the CPU hour that kept raising them to the full weights
+            // while 70-80 % of the episodes ended in a fall (length 450 → 240 in the last 20 minutes); here
+            // they rise only above 400 steps and fall back below 300.
+            pc.raise_above = 400.0;
+            pc.lower_below = 300.0;
             // The paper's ω_xy weight (−1.0) is 20x FALCON's (−0.05); unscaled it was the largest term of the
             // lower body's return while the robot still fell (−12 per second), so it joins the scaled terms.
             pc.terms.push(hafo_rewards::RewardTerm::HorizontalAngVel);
