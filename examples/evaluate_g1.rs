@@ -3,12 +3,13 @@
 //!
 //! `cargo run --release --example evaluate_g1 -- [--policy runs/train_g1/policy.json | --zero-actions]
 //! [--protocol hand-loads|suspension|thrust|none|all] [--envs N] [--seconds T] [--seed S] [--threads K]
-//! [--alpha A] [--random-directions] [--motions PATH]`
+//! [--alpha A] [--hand-ramp S] [--random-directions] [--motions PATH]`
 //!
 //! Without `--policy` the shipped policy is evaluated; `--zero-actions` sets every action to zero (legs at the
 //! default pose, arms open-loop on the reference). The environment configuration is read from `env_config.json`
 //! beside the policy; `--motions PATH` plays arm motions from a file or folder (docs/reproducing.md, "Arm
-//! motions") instead of the motions or sinusoids recorded there. Output: one line per case, `protocol case metric=mean±std ...` (docs/reproducing.md
+//! motions") instead of the motions or sinusoids recorded there. `--hand-ramp S` (default 2, the settling time)
+//! is the time over which the Table 1 hand loads rise from zero; 0 applies them as a step at the reset. Output: one line per case, `protocol case metric=mean±std ...` (docs/reproducing.md
 //! explains the metrics).
 
 use std::path::PathBuf;
@@ -33,6 +34,7 @@ struct Args {
     threads: usize,
     random_directions: bool,
     alpha: f64,
+    hand_ramp_s: f64,
     motions: Option<PathBuf>,
 }
 
@@ -47,6 +49,7 @@ fn parse_args() -> Result<Args, String> {
         threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
         random_directions: false,
         alpha: 1.0,
+        hand_ramp_s: EvalConfig::default().hand_ramp_s,
         motions: None,
     };
     let argv: Vec<String> = std::env::args().skip(1).collect();
@@ -80,11 +83,16 @@ fn parse_args() -> Result<Args, String> {
                     .parse()
                     .map_err(|e| format!("--alpha {value}: {e}"))?
             }
+            "--hand-ramp" => {
+                a.hand_ramp_s = value
+                    .parse()
+                    .map_err(|e| format!("--hand-ramp {value}: {e}"))?
+            }
             "--threads" => a.threads = int(&value)?.max(1) as usize,
             "--motions" => a.motions = Some(PathBuf::from(value)),
             other => {
                 return Err(format!(
-                    "unknown flag {other} (use --policy --zero-actions --protocol --envs --seconds --seed --threads --alpha --random-directions --motions)"
+                    "unknown flag {other} (use --policy --zero-actions --protocol --envs --seconds --seed --threads --alpha --hand-ramp --random-directions --motions)"
                 ))
             }
         }
@@ -172,6 +180,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         seed: args.seed,
         threads: args.threads,
         alpha: args.alpha,
+        hand_ramp_s: args.hand_ramp_s,
         env,
         ..EvalConfig::default()
     };

@@ -18,8 +18,8 @@ Everything robot-specific comes from ``deploy.json`` (written by ``train_g1`` be
 ``env_config.json``; the robot itself from an MJCF: ours (``cargo run --release --example export_mjcf``) or
 a user's (Unitree's ``g1_29dof_rev_1_0.xml``), joints mapped by name (``x`` or ``x_joint``).
 
-Protocols (``--protocol``): ``hand-loads`` (Table 1: a constant downward force of 10, 30, 50 N on each rubber
-hand), ``suspension`` (Table 2: the pelvis spring-damper always engaged on its lift-hold-lower schedule at
+Protocols (``--protocol``): ``hand-loads`` (Table 1: a downward force of 10, 30, 50 N on each rubber hand,
+rising linearly from zero over ``--hand-ramp`` seconds, 2 by default as in ``evaluate_g1``; 0 for a step), ``suspension`` (Table 2: the pelvis spring-damper always engaged on its lift-hold-lower schedule at
 level 1), ``thrust`` (Figure 4: pelvis thrusts from 8 directions, sustained and for 1 s, 25-300 N, standing
 command), ``none`` (no external force). Each prints one line per case in ``evaluate_g1``'s format:
 ``table1 hand_force_10N e_upper_rad=.. e_vel=.. delta_a=.. fell=.. fall_time_s=.. episodes=..``.
@@ -232,6 +232,7 @@ class Episode:
         self.command = np.array(command, dtype=float)
         self.stand = 1.0 if not np.any(self.command) else 0.0
         self.hand_forces = [np.array(f, dtype=float) for f in hand_forces]
+        self.hand_ramp = 0.0  # seconds over which the hand forces rise from zero (run_case sets it)
         # (world force, start s, duration s) on the pelvis origin, or None.
         self.thrust = thrust
         # The pelvis spring-damper of Table 2, or None.
@@ -310,8 +311,9 @@ class Episode:
             free = np.abs(raw) <= self.tau_max
             d.qfrc_applied[r.vadr] = np.where(free, spring, np.clip(raw, -self.tau_max, self.tau_max))
             m.dof_damping[r.vadr] = self.base_damping[r.vadr] + np.where(free, self.kd, 0.0)
+            ramp = 1.0 if self.hand_ramp <= 0.0 else min(1.0, self.time / self.hand_ramp)
             for side in range(2):
-                f = self.hand_forces[side]
+                f = ramp * self.hand_forces[side]
                 if np.any(f):
                     b = r.hand_bodies[side]
                     p = d.xpos[b] + d.xmat[b].reshape(3, 3) @ r.hand_points[side]
@@ -371,6 +373,8 @@ def run_case(robot, spec, env_cfg, policy, cmds, hand_forces, args, rng, thrusts
                 Suspension(env_cfg["forces"], rng) if suspension else None)
         for c, t in zip(cmds, thrusts)
     ]
+    for e in eps:
+        e.hand_ramp = args.hand_ramp
     steps = round(args.seconds / (spec["sim_dt"] * spec["decimation"]))
     n_act = len(spec["joint_names"])
     for _ in range(steps):
@@ -429,6 +433,8 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=10.0)
     ap.add_argument("--settle", type=float, default=2.0)
     ap.add_argument("--alpha", type=float, default=1.0)
+    ap.add_argument("--hand-ramp", type=float, default=2.0,
+                    help="Table 1: seconds over which the hand loads rise from zero (0: a step at the reset)")
     ap.add_argument("--command-range", type=float, default=0.5)
     ap.add_argument("--sim-dt", type=float, help="physics step (default: the deploy spec's)")
     ap.add_argument("--seed", type=int, default=1)
@@ -437,6 +443,8 @@ def main() -> None:
         fail("need --envs >= 1, --seconds > 0 and 0 <= --settle < --seconds")
     if not 0.0 <= args.alpha <= 1.0:
         fail("--alpha must be in [0, 1]")
+    if not (args.hand_ramp >= 0.0 and math.isfinite(args.hand_ramp)):
+        fail("--hand-ramp must be finite and >= 0")
     if args.policy is None and not args.zero_actions:
         fail("pass --policy PATH/policy.onnx or --zero-actions")
     base = os.path.dirname(args.policy or args.deploy or ".")

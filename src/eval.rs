@@ -181,6 +181,10 @@ pub struct EvalConfig {
     pub seconds: f64,
     /// Metrics start after this episode time (s).
     pub settle_s: f64,
+    /// Table 1: seconds over which the hand loads rise from zero to their magnitude at the start of each
+    /// episode (0: a step at the reset). The paper does not say how its loads come on; the default ramps them
+    /// over the settling time, so they are complete when the metrics start.
+    pub hand_ramp_s: f64,
     /// Command range r: vx, vy, yaw rate ~ U(−r, r).
     pub command_range: f64,
     /// Progressive-imitation level α the arm reference is blended with (1: the full reference, as the paper
@@ -201,6 +205,7 @@ impl Default for EvalConfig {
             num_envs: 16,
             seconds: 10.0,
             settle_s: 2.0,
+            hand_ramp_s: 2.0,
             alpha: 1.0,
             command_range: 0.5,
             seed: 1,
@@ -227,6 +232,13 @@ impl EvalConfig {
                 "eval.settle_s",
                 self.settle_s,
                 "must be finite, >= 0 and below eval.seconds",
+            ));
+        }
+        if !(self.hand_ramp_s.is_finite() && self.hand_ramp_s >= 0.0) {
+            return Err(bad(
+                "eval.hand_ramp_s",
+                self.hand_ramp_s,
+                "must be finite and >= 0",
             ));
         }
         if !(0.0..=1.0).contains(&self.alpha) {
@@ -538,6 +550,7 @@ pub fn hand_loads(
                 let (l, r) = (dir(), dir());
                 Scenario {
                     hand_forces: [l.map(|x| x * f), r.map(|x| x * f)],
+                    hand_ramp_s: cfg.hand_ramp_s,
                     thrust: None,
                     command: Some(*c),
                 }
@@ -660,6 +673,7 @@ pub fn thrust_tolerance(
                     duration_s: duration,
                 }),
                 command: Some([0.0; 3]),
+                ..Scenario::default()
             });
         }
     }

@@ -36,8 +36,12 @@ impl Thrust {
 /// Extra forces and a fixed command for one environment (see the module docs).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct Scenario {
-    /// Constant world-frame forces on the left and right rubber-hand frames (N).
+    /// World-frame forces on the left and right rubber-hand frames (N), held constant after the ramp.
     pub hand_forces: [[f64; 3]; 2],
+    /// Seconds over which the hand forces rise linearly from zero at the start of each episode (0: a step at
+    /// the first physics step).
+    #[serde(default)]
+    pub hand_ramp_s: f64,
     /// A pelvis thrust, if any.
     pub thrust: Option<Thrust>,
     /// A fixed command (vx m/s, vy m/s, yaw rate rad/s) held for the whole episode; `None` keeps the
@@ -46,6 +50,17 @@ pub struct Scenario {
 }
 
 impl Scenario {
+    /// The hand forces at episode time `t`: `hand_forces` scaled by `min(1, t / hand_ramp_s)`.
+    #[must_use]
+    pub fn hand_forces_at(&self, t: f64) -> [[f64; 3]; 2] {
+        let k = if self.hand_ramp_s > 0.0 {
+            (t / self.hand_ramp_s).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        self.hand_forces.map(|f| f.map(|x| x * k))
+    }
+
     /// Checks that every number is finite (a thrust duration may be +∞) and the thrust window starts at
     /// a non-negative time with a positive duration.
     ///
@@ -54,6 +69,13 @@ impl Scenario {
     pub fn validate(&self) -> Result<(), HafoError> {
         if let Some(x) = self.hand_forces.iter().flatten().find(|x| !x.is_finite()) {
             return Err(bad("scenario.hand_forces", *x, "must be finite"));
+        }
+        if !(self.hand_ramp_s.is_finite() && self.hand_ramp_s >= 0.0) {
+            return Err(bad(
+                "scenario.hand_ramp_s",
+                self.hand_ramp_s,
+                "must be finite and >= 0",
+            ));
         }
         if let Some(c) = &self.command {
             if let Some(x) = c.iter().find(|x| !x.is_finite()) {
@@ -103,6 +125,24 @@ mod tests {
             ..t
         };
         assert_eq!(s.at(1e6), [10.0, 0.0, 0.0]);
+    }
+
+    #[test]
+    fn hand_force_ramp() {
+        let mut s = Scenario {
+            hand_forces: [[0.0, 0.0, -30.0], [10.0, 0.0, 0.0]],
+            ..Scenario::default()
+        };
+        // No ramp: the full force from t = 0.
+        assert_eq!(s.hand_forces_at(0.0), s.hand_forces);
+        s.hand_ramp_s = 2.0;
+        assert_eq!(s.hand_forces_at(0.0), [[0.0, 0.0, -0.0], [0.0, 0.0, 0.0]]);
+        // A quarter of the way: a quarter of the force.
+        assert_eq!(s.hand_forces_at(0.5), [[0.0, 0.0, -7.5], [2.5, 0.0, 0.0]]);
+        assert_eq!(s.hand_forces_at(2.0), s.hand_forces);
+        assert_eq!(s.hand_forces_at(9.0), s.hand_forces);
+        s.hand_ramp_s = -1.0;
+        assert!(s.validate().is_err());
     }
 
     #[test]

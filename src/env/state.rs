@@ -647,11 +647,9 @@ impl EnvState {
             let states: [BodyState; 2] = std::array::from_fn(|side| {
                 frame_state(&self.sd, lay.hand_body[side], &lay.hand_placement[side])
             });
+            let scenario_forces = self.scenario.hand_forces_at(self.time);
             let mut hand_wrench: [Wrench; 2] = std::array::from_fn(|side| {
-                Wrench::force_at(
-                    Vector3::from(self.scenario.hand_forces[side]),
-                    states[side].position,
-                )
+                Wrench::force_at(Vector3::from(scenario_forces[side]), states[side].position)
             });
             if f.hand_loads_enabled {
                 let mut jac = [[0.0; 21]; 2];
