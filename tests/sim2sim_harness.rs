@@ -65,6 +65,11 @@ fn setup(dir: &Path) -> (PathBuf, PathBuf) {
         .write(&dir.join("deploy.json"))
         .unwrap();
     export_onnx(&dir.join("policy.json"), dir, Vec::new()).unwrap();
+    (dir.join("policy.onnx"), write_g1_mjcf(dir))
+}
+
+/// Our G1 as MJCF (`export_mjcf --robot g1`), written to `dir/g1.xml`.
+fn write_g1_mjcf(dir: &Path) -> PathBuf {
     let spec = hafo::robots::g1_29dof();
     let sim = sim_model(&spec, &StandSetup::default()).unwrap();
     let xml = to_mjcf(
@@ -74,7 +79,23 @@ fn setup(dir: &Path) -> (PathBuf, PathBuf) {
     .unwrap();
     let mjcf = dir.join("g1.xml");
     std::fs::write(&mjcf, xml).unwrap();
-    (dir.join("policy.onnx"), mjcf)
+    mjcf
+}
+
+/// `HAFO_PYTHON`, or `None` after saying loudly that MuJoCo is not run (an error under `CI`).
+fn python() -> Option<String> {
+    let python = std::env::var("HAFO_PYTHON").ok();
+    if python.is_none() {
+        eprintln!(
+            "!!! HAFO_PYTHON is not set: MuJoCo was NOT run. Set HAFO_PYTHON to a Python with \
+             `pip install -r python/requirements.txt`."
+        );
+        assert!(
+            std::env::var("CI").is_err(),
+            "CI must run the sim2sim harness: .ci/run sets HAFO_PYTHON"
+        );
+    }
+    python
 }
 
 #[test]
@@ -96,15 +117,7 @@ fn harness_matches_our_zero_action_falls_and_runs_every_protocol() {
         ours.fall_fraction, ours.fall_time.mean, ours.fall_time.std
     );
     assert!(ours.fall_fraction > 0.9, "zero actions must fall");
-    let Ok(python) = std::env::var("HAFO_PYTHON") else {
-        eprintln!(
-            "!!! HAFO_PYTHON is not set: MuJoCo was NOT run. Set HAFO_PYTHON to a Python with \
-             `pip install -r python/requirements.txt`."
-        );
-        assert!(
-            std::env::var("CI").is_err(),
-            "CI must run the sim2sim harness: .ci/run sets HAFO_PYTHON"
-        );
+    let Some(python) = python() else {
         return;
     };
     let deploy = dir.join("deploy.json");
@@ -171,5 +184,40 @@ fn harness_matches_our_zero_action_falls_and_runs_every_protocol() {
             let f = field(l, "fell");
             assert!((0.0..=1.0).contains(&f), "{l}");
         }
+    }
+}
+
+/// The shipped policy (`policies/g1_hafo/`) in MuJoCo on our exported G1, Table 1 as the README runs it
+/// (16 episodes, loads ramped in over 2 s): it falls in at most 10 % of the episodes at 10 N and at 30 N, as
+/// in our simulator (`tests/shipped_policy.rs`).
+#[test]
+fn shipped_policy_holds_the_table1_hand_loads_in_mujoco() {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("sim2sim_shipped");
+    std::fs::create_dir_all(&dir).unwrap();
+    let mjcf = write_g1_mjcf(&dir);
+    let Some(python) = python() else {
+        return;
+    };
+    let onnx = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("policies/g1_hafo/policy.onnx");
+    let out = harness(
+        &python,
+        &[
+            "--policy",
+            onnx.to_str().unwrap(),
+            "--mjcf",
+            mjcf.to_str().unwrap(),
+            "--protocol",
+            "hand-loads",
+            "--envs",
+            "16",
+        ],
+    );
+    for load in ["10N", "30N"] {
+        let line = out
+            .lines()
+            .find(|l| l.starts_with(&format!("table1 hand_force_{load} ")))
+            .unwrap_or_else(|| panic!("no {load} line:\n{out}"));
+        println!("MuJoCo: {line}");
+        assert!(field(line, "fell") <= 0.1, "{line}");
     }
 }
