@@ -1,0 +1,372 @@
+//! The trainer ([`MultiAgentPpo`]): N independent PPO learners acting on slices of one joint action —
+//! building them, the rollout (observations in, joint actions out, rewards and dones recorded), the
+//! returns, and inference. The update is in `update`, checkpoints in `checkpoint`.
+
+use crate::env::{EnvSpec, StepBuffers};
+use crate::error::{check_len, PpoError};
+use crate::gae::{bootstrap_time_outs, compute_gae, normalize};
+use crate::normalizer::Normalizer;
+use crate::policy::{ActorCritic, MlpActorCritic};
+use crate::rng::Rng;
+use faer::Par;
+use rayon::prelude::*;
+
+use super::agent::{Agent, AgentUpdateStats};
+use super::config::{Parallelism, PpoConfig, TrainConfig};
+use super::storage::{AgentScratch, AgentStorage};
+
+/// N independent PPO learners acting on slices of one joint action.
+pub struct MultiAgentPpo {
+    /// Hyper-parameters.
+    pub config: PpoConfig,
+    /// Environment description the trainer was built for.
+    pub spec: EnvSpec,
+    /// The learners, in the environment's agent order.
+    pub agents: Vec<Agent>,
+    /// One normaliser per observation group (`None` when normalisation is off).
+    pub normalizers: Vec<Option<Normalizer>>,
+    pub(super) obs: Vec<Vec<f32>>,
+    pub(super) dones: Vec<bool>,
+    pub(super) step: usize,
+    pub(super) mb_obs: Vec<Vec<f32>>,
+    pub(super) last_obs: Vec<Vec<f32>>,
+    pub(super) perm: Vec<usize>,
+    pub(super) threads: usize,
+    pub(super) parallelism: Parallelism,
+    pub(super) pool: Option<rayon::ThreadPool>,
+}
+
+impl MultiAgentPpo {
+    /// Builds the learners with our faer MLP actor-critics.
+    pub fn new(spec: &EnvSpec, config: &TrainConfig, rng: &mut Rng) -> Result<Self, PpoError> {
+        check_len(
+            "TrainConfig.agents (one network config per env agent)",
+            spec.agents.len(),
+            config.agents.len(),
+        )?;
+        let mut policies: Vec<Box<dyn ActorCritic>> = Vec::new();
+        for (a, net) in spec.agents.iter().zip(&config.agents) {
+            let p = MlpActorCritic::new(
+                spec.obs_groups[a.actor_obs].dim,
+                spec.obs_groups[a.critic_obs].dim,
+                a.action_dim,
+                net,
+                config.ppo.adamw,
+                rng,
+            )?;
+            policies.push(Box::new(p));
+        }
+        Self::with_policies(spec, config, policies)
+    }
+
+    /// Builds the learners around existing policies (any [`ActorCritic`] implementation).
+    pub fn with_policies(
+        spec: &EnvSpec,
+        config: &TrainConfig,
+        policies: Vec<Box<dyn ActorCritic>>,
+    ) -> Result<Self, PpoError> {
+        spec.validate()?;
+        config.ppo.validate()?;
+        check_len("policies", spec.agents.len(), policies.len())?;
+        let (n, t) = (spec.num_envs, config.ppo.num_steps_per_env);
+        let batch = n * t;
+        if batch < config.ppo.num_mini_batches {
+            return Err(PpoError::InvalidConfig {
+                field: "num_mini_batches",
+                value: config.ppo.num_mini_batches.to_string(),
+                reason: "more mini-batches than rollout samples",
+            });
+        }
+        let mb = batch / config.ppo.num_mini_batches;
+        let threads = config.threads.max(1);
+        let pool = if threads > 1 {
+            Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .map_err(|e| PpoError::InvalidConfig {
+                        field: "threads",
+                        value: format!("{threads} ({e})"),
+                        reason: "could not build the thread pool",
+                    })?,
+            )
+        } else {
+            None
+        };
+        let mut agents = Vec::new();
+        for (index, (a, mut policy)) in spec.agents.iter().zip(policies).enumerate() {
+            check_len(
+                "policy actor input",
+                spec.obs_groups[a.actor_obs].dim,
+                policy.actor_obs_dim(),
+            )?;
+            check_len(
+                "policy critic input",
+                spec.obs_groups[a.critic_obs].dim,
+                policy.critic_obs_dim(),
+            )?;
+            check_len("policy action dim", a.action_dim, policy.action_dim())?;
+            let par = if threads > 1 && config.parallelism == Parallelism::Matmul {
+                Par::rayon(threads)
+            } else {
+                Par::Seq
+            };
+            policy.set_par(par);
+            let ad = a.action_dim;
+            let storage = AgentStorage {
+                actions: vec![0.0; batch * ad],
+                rewards: vec![0.0; batch],
+                values: vec![0.0; batch],
+                log_probs: vec![0.0; batch],
+                means: vec![0.0; batch * ad],
+                old_std: vec![0.0; ad],
+                advantages: vec![0.0; batch],
+                returns: vec![0.0; batch],
+            };
+            let cap = mb.max(n);
+            let scratch = AgentScratch {
+                noise: vec![0.0; n * ad],
+                actions: vec![0.0; mb * ad],
+                old_log_prob: vec![0.0; mb],
+                old_mean: vec![0.0; mb * ad],
+                advantages: vec![0.0; mb],
+                returns: vec![0.0; mb],
+                old_values: vec![0.0; mb],
+                mean: vec![0.0; mb * ad],
+                values: vec![0.0; cap],
+                log_prob: vec![0.0; mb],
+                d_mean: vec![0.0; mb * ad],
+                d_std: vec![0.0; ad],
+                d_values: vec![0.0; mb],
+            };
+            agents.push(Agent {
+                spec: a.clone(),
+                policy,
+                learning_rate: config.ppo.learning_rate,
+                index,
+                storage,
+                scratch,
+            });
+        }
+        let groups = &spec.obs_groups;
+        Ok(Self {
+            config: config.ppo.clone(),
+            spec: spec.clone(),
+            agents,
+            normalizers: groups
+                .iter()
+                .map(|g| {
+                    config
+                        .ppo
+                        .obs_normalization
+                        .then(|| Normalizer::new(g.dim, config.ppo.obs_normalization_eps))
+                })
+                .collect(),
+            obs: groups.iter().map(|g| vec![0.0; batch * g.dim]).collect(),
+            dones: vec![false; batch],
+            step: 0,
+            mb_obs: groups.iter().map(|g| vec![0.0; mb * g.dim]).collect(),
+            last_obs: groups.iter().map(|g| vec![0.0; n * g.dim]).collect(),
+            perm: Vec::with_capacity(batch),
+            threads,
+            parallelism: config.parallelism,
+            pool,
+        })
+    }
+
+    /// Runs `f` on every agent, concurrently when configured so.
+    pub(super) fn for_each_agent<F>(&mut self, f: F) -> Result<Vec<AgentUpdateStats>, PpoError>
+    where
+        F: Fn(&mut Agent) -> Result<AgentUpdateStats, PpoError> + Sync + Send,
+    {
+        match (&self.pool, self.parallelism) {
+            (Some(pool), Parallelism::Agents) => {
+                pool.install(|| self.agents.par_iter_mut().map(&f).collect())
+            }
+            (Some(pool), Parallelism::Matmul) => {
+                pool.install(|| self.agents.iter_mut().map(&f).collect())
+            }
+            (None, _) => self.agents.iter_mut().map(&f).collect(),
+        }
+    }
+
+    /// Rollout step index (0..num_steps_per_env) of the next [`MultiAgentPpo::act`].
+    pub fn step_index(&self) -> usize {
+        self.step
+    }
+
+    /// Stores the observations of step `t`, normalising them (and updating the statistics when
+    /// normalisation is on), samples every agent's actions and values, and writes the joint
+    /// action `[num_envs][num_actions]`.
+    pub fn act(
+        &mut self,
+        obs: &[Vec<f32>],
+        joint_actions: &mut [f32],
+        rng: &mut Rng,
+    ) -> Result<(), PpoError> {
+        let (n, t) = (self.spec.num_envs, self.step);
+        if t >= self.config.num_steps_per_env {
+            return Err(PpoError::InvalidConfig {
+                field: "rollout step",
+                value: t.to_string(),
+                reason: "storage full: call update first",
+            });
+        }
+        check_len(
+            "joint action buffer",
+            n * self.spec.num_actions,
+            joint_actions.len(),
+        )?;
+        // Observations into storage (normalised if configured).
+        for (g, group) in self.spec.obs_groups.iter().enumerate() {
+            check_len("observation group", n * group.dim, obs[g].len())?;
+            let dst = &mut self.obs[g][t * n * group.dim..(t + 1) * n * group.dim];
+            match &mut self.normalizers[g] {
+                Some(norm) => {
+                    norm.update(&obs[g]);
+                    norm.apply(&obs[g], dst);
+                }
+                None => dst.copy_from_slice(&obs[g]),
+            }
+        }
+        // Exploration noise, drawn in agent order so results do not depend on threading.
+        for agent in &mut self.agents {
+            rng.fill_normal(&mut agent.scratch.noise);
+        }
+        let (store, groups) = (&self.obs, &self.spec.obs_groups);
+        let view = |g: usize| &store[g][t * n * groups[g].dim..(t + 1) * n * groups[g].dim];
+        let f = |agent: &mut Agent| {
+            let (ag, cg) = (agent.spec.actor_obs, agent.spec.critic_obs);
+            agent
+                .act(t, n, view(ag), view(cg))
+                .map(|_| AgentUpdateStats::default())
+        };
+        match (&self.pool, self.parallelism) {
+            (Some(pool), Parallelism::Agents) => pool.install(|| {
+                self.agents
+                    .par_iter_mut()
+                    .map(f)
+                    .collect::<Result<Vec<_>, _>>()
+            })?,
+            (Some(pool), Parallelism::Matmul) => {
+                pool.install(|| self.agents.iter_mut().map(f).collect::<Result<Vec<_>, _>>())?
+            }
+            (None, _) => self
+                .agents
+                .iter_mut()
+                .map(f)
+                .collect::<Result<Vec<_>, _>>()?,
+        };
+        // Scatter each agent's slice into the joint action.
+        let na = self.spec.num_actions;
+        for agent in &self.agents {
+            let (start, a) = (agent.spec.action_start, agent.spec.action_dim);
+            let src = &agent.storage.actions[t * n * a..(t + 1) * n * a];
+            for e in 0..n {
+                joint_actions[e * na + start..e * na + start + a]
+                    .copy_from_slice(&src[e * a..(e + 1) * a]);
+            }
+        }
+        Ok(())
+    }
+
+    /// Records the rewards and dones of the step just taken (bootstrapping time-outs).
+    pub fn process_env_step(&mut self, out: &StepBuffers) -> Result<(), PpoError> {
+        let (n, t) = (self.spec.num_envs, self.step);
+        let gamma = self.config.gamma as f32;
+        for (k, agent) in self.agents.iter_mut().enumerate() {
+            check_len("agent rewards", n, out.rewards[k].len())?;
+            let s = &mut agent.storage;
+            let r = &mut s.rewards[t * n..(t + 1) * n];
+            r.copy_from_slice(&out.rewards[k]);
+            bootstrap_time_outs(r, &s.values[t * n..(t + 1) * n], &out.time_outs, gamma);
+            if let Some((i, v)) = r.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+                return Err(PpoError::NonFinite {
+                    what: format!("agent {k} reward of env {i}"),
+                    value: *v as f64,
+                });
+            }
+        }
+        self.dones[t * n..(t + 1) * n].copy_from_slice(&out.dones);
+        self.step += 1;
+        Ok(())
+    }
+
+    /// Values of the last observations, GAE per agent and advantage normalisation.
+    pub fn compute_returns(&mut self, last_obs: &[Vec<f32>]) -> Result<(), PpoError> {
+        let n = self.spec.num_envs;
+        for (g, _) in self.spec.obs_groups.iter().enumerate() {
+            match &self.normalizers[g] {
+                Some(norm) => norm.apply(&last_obs[g], &mut self.last_obs[g]),
+                None => self.last_obs[g].copy_from_slice(&last_obs[g]),
+            }
+        }
+        let (gamma, lam) = (self.config.gamma as f32, self.config.lam as f32);
+        for agent in &mut self.agents {
+            let cg = agent.spec.critic_obs;
+            let last_values = &mut agent.scratch.values[..n];
+            agent
+                .policy
+                .critic_forward(&self.last_obs[cg], n, last_values)?;
+            let s = &mut agent.storage;
+            compute_gae(
+                &s.rewards,
+                &s.values,
+                &self.dones,
+                last_values,
+                gamma,
+                lam,
+                &mut s.advantages,
+                &mut s.returns,
+            );
+            if self.config.normalize_advantage {
+                normalize(&mut s.advantages, self.config.advantage_eps);
+            }
+            s.old_std.copy_from_slice(agent.policy.action_std());
+        }
+        Ok(())
+    }
+
+    /// Mean actions of every agent, scattered into the joint action (deterministic inference on
+    /// raw observations, normalised with the current statistics, which are not updated).
+    pub fn act_inference(
+        &mut self,
+        obs: &[Vec<f32>],
+        joint_actions: &mut [f32],
+    ) -> Result<(), PpoError> {
+        let n = obs
+            .first()
+            .map(|o| o.len() / self.spec.obs_groups[0].dim.max(1))
+            .unwrap_or(0);
+        check_len(
+            "joint action buffer",
+            n * self.spec.num_actions,
+            joint_actions.len(),
+        )?;
+        let na = self.spec.num_actions;
+        for agent in &mut self.agents {
+            let g = agent.spec.actor_obs;
+            let x: Vec<f32> = match &self.normalizers[g] {
+                Some(norm) => {
+                    let mut v = vec![0.0; obs[g].len()];
+                    norm.apply(&obs[g], &mut v);
+                    v
+                }
+                None => obs[g].clone(),
+            };
+            let (start, a) = (agent.spec.action_start, agent.spec.action_dim);
+            let mut mean = vec![0.0; n * a];
+            agent.policy.actor_forward(&x, n, &mut mean)?;
+            for e in 0..n {
+                joint_actions[e * na + start..e * na + start + a]
+                    .copy_from_slice(&mean[e * a..(e + 1) * a]);
+            }
+        }
+        Ok(())
+    }
+
+    /// Number of worker threads.
+    pub fn threads(&self) -> usize {
+        self.threads
+    }
+}
