@@ -4,6 +4,9 @@
 //! thrusts) for exported policies, the arm-motion library of the upper-body reference ([`motion`]: retargeted
 //! motion files, resampled, feasibility-filtered, sampled per episode), and the robot standing under PD from its default pose ([`stand`]: the MuJoCo
 //! comparison set-up).
+
+#![warn(missing_docs)]
+
 pub use hafo_dynamics as dynamics;
 pub use hafo_forces as forces;
 pub use hafo_ik as ik;

@@ -46,6 +46,8 @@
 //! # }
 //! ```
 
+#![warn(missing_docs)]
+
 pub mod aba;
 pub mod builder;
 pub mod center_of_mass;

@@ -53,6 +53,8 @@
 //! [`Activation`] gate, a [`HandLoads`] for both hands, optional [`Payload`]s, a [`VelocityPush`] and a
 //! [`RandomThrust`]; plus one [`ForceCurriculum`] for the batch. Seeds per env come from [`env_seed`].
 
+#![warn(missing_docs)]
+
 mod body;
 mod curriculum;
 mod error;

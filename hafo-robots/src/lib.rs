@@ -131,6 +131,8 @@
 //! * A truly unknown joint `type` string (not one of URDF's seven) is reported by urdf-rs as a parse error
 //!   naming the value, not as [`RobotError::UnsupportedJointType`].
 
+#![warn(missing_docs)]
+
 mod assemble;
 mod description;
 mod error;
