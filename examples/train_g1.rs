@@ -3,10 +3,10 @@
 //!
 //! `cargo run --release --example train_g1 [-- --preset cpu|paper --minutes M --iterations N --envs N --seed S
 //! --threads K --out DIR --resume CKPT --hidden 256,128,64 --epochs E --mini-batches B --steps T --lr LR
-//! --entropy C[,C_upper] --init-std S[,S_upper] --solver SWEEPS[,TOL] --eval-envs N --no-eval]`
+//! --entropy C[,C_upper] --init-std S[,S_upper] --solver SWEEPS[,TOL] --eval-envs N --no-eval --no-tensorboard]`
 //!
 //! Defaults: the `cpu` preset (docs/reproducing.md), 60 minutes of wall time, outputs in `runs/train_g1`
-//! (`metrics.csv`, checkpoints, `policy.safetensors` + `policy.json`, `policy.onnx` and one ONNX model per
+//! (`metrics.csv` and the same metrics as TensorBoard scalars in `events.out.tfevents.*` unless `--no-tensorboard`, checkpoints, `policy.safetensors` + `policy.json`, `policy.onnx` and one ONNX model per
 //! agent, `deploy.json` for deployment harnesses, `env_config.json`, `train_config.json`). The run stops at whichever of `--minutes` and `--iterations` comes first, or on
 //! Ctrl-C; in every case the final checkpoint and the export are written. A progress bar is shown when stdout is a
 //! terminal, plain lines otherwise. `--resume` continues a checkpoint bit for bit (same flags).
@@ -42,12 +42,13 @@ struct Args {
     solver: Option<(usize, Option<f64>)>,
     eval_envs: usize,
     eval: bool,
+    tensorboard: bool,
     motions: Option<PathBuf>,
 }
 
 const FLAGS: &str =
     "--preset --minutes --iterations --envs --seed --threads --out --resume --hidden --epochs \
-                     --mini-batches --steps --lr --entropy --init-std --solver --eval-envs --no-eval --motions";
+                     --mini-batches --steps --lr --entropy --init-std --solver --eval-envs --no-eval --no-tensorboard --motions";
 
 /// Parses `--flag value` pairs; unknown flags and bad values are errors.
 fn parse_args() -> Result<Args, String> {
@@ -70,6 +71,7 @@ fn parse_args() -> Result<Args, String> {
         solver: None,
         eval_envs: 16,
         eval: true,
+        tensorboard: true,
         motions: None,
     };
     let argv: Vec<String> = std::env::args().skip(1).collect();
@@ -77,6 +79,10 @@ fn parse_args() -> Result<Args, String> {
     while let Some(flag) = it.next() {
         if flag == "--no-eval" {
             a.eval = false;
+            continue;
+        }
+        if flag == "--no-tensorboard" {
+            a.tensorboard = false;
             continue;
         }
         let value = it
@@ -211,6 +217,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     cfg.env.motions = args.motions.clone().map(hafo::motion::MotionConfig::new);
+    cfg.train.tensorboard = args.tensorboard;
     std::fs::write(
         args.out.join("env_config.json"),
         serde_json::to_string_pretty(&cfg.env)?,

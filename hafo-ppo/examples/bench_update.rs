@@ -121,6 +121,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             agents: vec![net(0.8), net(0.6)],
             threads: t,
             parallelism: par,
+            ..TrainConfig::default()
         };
         let mut rng = Rng::new(0);
         let mut ppo = MultiAgentPpo::new(&spec, &cfg, &mut rng)?;

@@ -14,8 +14,9 @@
 //!   bootstrapping, all pure functions over slices.
 //! * [`ppo`]: [`MultiAgentPpo`] (rollout storage, returns, the mini-batch update) and its
 //!   serde configuration [`PpoConfig`] whose defaults are the paper's.
-//! * [`runner`]: [`Runner`] with progress lines, CSV metrics, atomic checkpoints, exact resume and
-//!   an inference export (safetensors + JSON layout, [`tensors`]).
+//! * [`runner`]: [`Runner`] with progress lines, CSV metrics (also as TensorBoard scalars,
+//!   [`tensorboard`]), atomic checkpoints, exact resume and an inference export (safetensors + JSON
+//!   layout, [`tensors`]).
 //! * [`envs`]: a point-mass reaching task (one agent, or two cooperating agents).
 //!
 //! `docs/ppo.md` lists every implementation detail and logged metric.
@@ -55,6 +56,7 @@ pub mod ppo;
 pub mod rng;
 pub mod runner;
 pub mod scalar;
+pub mod tensorboard;
 pub mod tensors;
 
 pub use adamw::{AdamW, AdamWConfig};

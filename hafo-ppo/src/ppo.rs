@@ -189,6 +189,10 @@ pub struct TrainConfig {
     pub threads: usize,
     /// Where the threads are used.
     pub parallelism: Parallelism,
+    /// Also write every `metrics.csv` column as a TensorBoard scalar (`events.out.tfevents.*` beside the CSV;
+    /// [`crate::tensorboard`]) when the runner has a log directory. On by default (configs without the field
+    /// read as on).
+    pub tensorboard: bool,
 }
 
 impl Default for TrainConfig {
@@ -198,6 +202,7 @@ impl Default for TrainConfig {
             agents: vec![NetworkConfig::default()],
             threads: 1,
             parallelism: Parallelism::Agents,
+            tensorboard: true,
         }
     }
 }

@@ -113,6 +113,8 @@ pub struct Runner<E: VecEnv> {
     actions: Vec<f32>,
     tracker: EpisodeTracker,
     csv: Option<std::fs::File>,
+    /// TensorBoard scalars beside the CSV (opened with it, if `TrainConfig::tensorboard`).
+    tensorboard: Option<crate::tensorboard::EventWriter>,
 }
 
 fn env_err<E: std::error::Error + Send + Sync + 'static>(e: E) -> PpoError {
@@ -149,6 +151,7 @@ impl<E: VecEnv> Runner<E> {
                 window_lengths: VecDeque::new(),
             },
             csv: None,
+            tensorboard: None,
         })
     }
 
@@ -403,6 +406,32 @@ impl<E: VecEnv> Runner<E> {
         if let Some(f) = &mut self.csv {
             writeln!(f, "{}", row.join(","))
                 .map_err(|e| PpoError::io(dir.join("metrics.csv"), e))?;
+        }
+        self.log_tensorboard(&dir, m, &row)
+    }
+
+    /// The CSV row as TensorBoard scalars: one per column, tagged with the column name, the cell's value as
+    /// `f32`, at step = iteration.
+    fn log_tensorboard(
+        &mut self,
+        dir: &Path,
+        m: &IterationMetrics,
+        row: &[String],
+    ) -> Result<(), PpoError> {
+        if !self.train_config.tensorboard {
+            return Ok(());
+        }
+        if self.tensorboard.is_none() {
+            self.tensorboard = Some(crate::tensorboard::EventWriter::create(dir)?);
+        }
+        let header = self.csv_header();
+        let scalars: Vec<(&str, f32)> = header
+            .split(',')
+            .zip(row)
+            .map(|(tag, cell)| (tag, cell.parse::<f32>().unwrap_or(f32::NAN)))
+            .collect();
+        if let Some(w) = &mut self.tensorboard {
+            w.add_scalars(m.iteration as i64, crate::tensorboard::now(), &scalars)?;
         }
         Ok(())
     }

@@ -29,6 +29,7 @@ fn train_config(agents: usize, threads: usize) -> TrainConfig {
         agents: vec![small_net(); agents],
         threads,
         parallelism: Parallelism::Agents,
+        ..TrainConfig::default()
     }
 }
 
