@@ -19,6 +19,10 @@
 //!   for 1 s, of increasing magnitude: the largest magnitude survived in each direction (every smaller one
 //!   survived too).
 //!
+//! [`run_episodes_traced`], [`hand_loads_traced`] and [`suspension_traced`] also record one episode step by step
+//! ([`EpisodeTrace`]: pelvis height, spring and hand forces, tracking errors) without changing the results; the
+//! report ([`crate::report`]) draws them.
+//!
 //! Metric definitions (the paper gives formulas without vector norms; these are our readings):
 //! `E_upper` = mean over the 14 arm joints of `|q_ref − q|`; `E_vel` = Euclidean norm of the error of
 //! (vx, vy, yaw rate) with the velocities measured in the base frame (as commanded); `Δa` = mean over the
@@ -310,6 +314,77 @@ pub struct EpisodeStats {
     pub measured_steps: usize,
 }
 
+/// One environment's episode, policy step by policy step (after each step, up to the fall): what the report's
+/// trace figure draws.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeTrace {
+    /// The environment recorded.
+    pub env: usize,
+    /// Episode time after the step (s).
+    pub time_s: Vec<f64>,
+    /// Pelvis (base) height above the ground plane (m).
+    pub pelvis_height_m: Vec<f64>,
+    /// Magnitude of the pelvis spring-damper force (N; read from the privileged observation, so each component
+    /// is clipped at the observation clip / force scale, 1000 N by default).
+    pub spring_force_n: Vec<f64>,
+    /// Magnitude of the force on the left hand (N, as the spring force).
+    pub left_hand_force_n: Vec<f64>,
+    /// Magnitude of the force on the right hand (N).
+    pub right_hand_force_n: Vec<f64>,
+    /// Arm tracking error `|q_ref − q|` averaged over the 14 arm joints (rad): `E_upper` of this step.
+    pub e_upper_rad: Vec<f64>,
+    /// Velocity tracking error of this step (`E_vel`).
+    pub e_vel: Vec<f64>,
+    /// Episode time of the fall, if it fell (the trace ends there).
+    pub fell_at_s: Option<f64>,
+}
+
+impl EpisodeTrace {
+    /// Appends environment `i`'s current state.
+    fn record(&mut self, env: &HafoG1Env, i: usize, idx_q: &[usize]) -> Result<(), HafoError> {
+        let (q, v) = env.robot_state(i)?;
+        let mut q_arm = [0.0; NUM_UPPER];
+        for k in 0..NUM_UPPER {
+            q_arm[k] = q[idx_q[NUM_LOWER + k]];
+        }
+        let (_, critic) = env.observation(i)?;
+        let scale = env.config().obs_scales.force;
+        let norm = |at: usize| {
+            (0..3)
+                .map(|k| f64::from(critic[at + k]).powi(2))
+                .sum::<f64>()
+                .sqrt()
+                / scale
+        };
+        let c = env.command(i)?;
+        self.time_s.push(env.episode_time(i)?);
+        self.pelvis_height_m.push(q[2]);
+        self.spring_force_n
+            .push(norm(crate::env::layout::SPRING_FORCE));
+        self.left_hand_force_n
+            .push(norm(crate::env::layout::LEFT_HAND_FORCE));
+        self.right_hand_force_n
+            .push(norm(crate::env::layout::RIGHT_HAND_FORCE));
+        self.e_upper_rad
+            .push(upper_error(env.upper_reference(i)?, &q_arm));
+        self.e_vel
+            .push(velocity_error([c[0], c[1], c[2]], [v[0], v[1], v[5]]));
+        Ok(())
+    }
+
+    /// Number of recorded steps.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.time_s.len()
+    }
+
+    /// Whether nothing was recorded.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.time_s.is_empty()
+    }
+}
+
 /// Summary of a protocol case.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CaseResult {
@@ -393,6 +468,43 @@ pub fn run_episodes(
     scenarios: &[Scenario],
     setup: impl FnOnce(&mut HafoEnvConfig),
 ) -> Result<Vec<EpisodeStats>, HafoError> {
+    run_episodes_recording(controller, cfg, scenarios, setup, None)
+}
+
+/// As [`run_episodes`], also recording environment `trace_env`'s episode step by step ([`EpisodeTrace`]). The
+/// recording only reads the simulation: the statistics are those of [`run_episodes`].
+///
+/// # Errors
+/// As [`run_episodes`]; [`HafoError::BadEnvIndex`] if `trace_env` is not below `scenarios.len()`.
+pub fn run_episodes_traced(
+    controller: &mut dyn Controller,
+    cfg: &EvalConfig,
+    scenarios: &[Scenario],
+    setup: impl FnOnce(&mut HafoEnvConfig),
+    trace_env: usize,
+) -> Result<(Vec<EpisodeStats>, EpisodeTrace), HafoError> {
+    if trace_env >= scenarios.len() {
+        return Err(HafoError::BadEnvIndex {
+            index: trace_env,
+            num_envs: scenarios.len(),
+        });
+    }
+    let mut trace = EpisodeTrace {
+        env: trace_env,
+        ..EpisodeTrace::default()
+    };
+    let stats = run_episodes_recording(controller, cfg, scenarios, setup, Some(&mut trace))?;
+    Ok((stats, trace))
+}
+
+/// The loop of [`run_episodes`], with an optional recording of one environment.
+fn run_episodes_recording(
+    controller: &mut dyn Controller,
+    cfg: &EvalConfig,
+    scenarios: &[Scenario],
+    setup: impl FnOnce(&mut HafoEnvConfig),
+    mut trace: Option<&mut EpisodeTrace>,
+) -> Result<Vec<EpisodeStats>, HafoError> {
     cfg.validate()?;
     let n = scenarios.len();
     if n == 0 {
@@ -429,6 +541,16 @@ pub fn run_episodes(
             .map(|i| env.episode_time(i))
             .collect::<Result<_, _>>()?;
         env.step(&actions, &mut out)?;
+        if let Some(tr) = trace.as_deref_mut() {
+            let i = tr.env;
+            if fell_at[i].is_none() {
+                if out.dones[i] && !out.time_outs[i] {
+                    tr.fell_at_s = Some(t_before[i] + dt);
+                } else {
+                    tr.record(&env, i, &idx_q)?;
+                }
+            }
+        }
         for i in 0..n {
             if fell_at[i].is_some() {
                 continue;
@@ -517,6 +639,41 @@ pub fn hand_loads(
     magnitudes: &[f64],
     direction: HandForceDirection,
 ) -> Result<Vec<(f64, CaseResult)>, HafoError> {
+    Ok(
+        hand_loads_recording(controller, cfg, magnitudes, direction, None)?
+            .into_iter()
+            .map(|(f, r, _)| (f, r))
+            .collect(),
+    )
+}
+
+/// [`hand_loads`], also recording environment `trace_env`'s episode of every magnitude
+/// ([`run_episodes_traced`]); the results are those of [`hand_loads`].
+///
+/// # Errors
+/// See [`hand_loads`]; [`HafoError::BadEnvIndex`] if `trace_env` is not below `cfg.num_envs`.
+pub fn hand_loads_traced(
+    controller: &mut dyn Controller,
+    cfg: &EvalConfig,
+    magnitudes: &[f64],
+    direction: HandForceDirection,
+    trace_env: usize,
+) -> Result<Vec<(f64, CaseResult, EpisodeTrace)>, HafoError> {
+    Ok(
+        hand_loads_recording(controller, cfg, magnitudes, direction, Some(trace_env))?
+            .into_iter()
+            .map(|(f, r, t)| (f, r, t.unwrap_or_default()))
+            .collect(),
+    )
+}
+
+fn hand_loads_recording(
+    controller: &mut dyn Controller,
+    cfg: &EvalConfig,
+    magnitudes: &[f64],
+    direction: HandForceDirection,
+    trace_env: Option<usize>,
+) -> Result<Vec<(f64, CaseResult, Option<EpisodeTrace>)>, HafoError> {
     let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed ^ 0x7AB1);
     let cmds = commands(cfg, cfg.num_envs, 0xC0DE);
     let mut results = Vec::new();
@@ -543,8 +700,14 @@ pub fn hand_loads(
                 }
             })
             .collect();
-        let eps = run_episodes(controller, cfg, &scenarios, |_| {})?;
-        results.push((f, CaseResult::of(eps)));
+        let (eps, trace) = match trace_env {
+            Some(k) => {
+                let (eps, t) = run_episodes_traced(controller, cfg, &scenarios, |_| {}, k)?;
+                (eps, Some(t))
+            }
+            None => (run_episodes(controller, cfg, &scenarios, |_| {})?, None),
+        };
+        results.push((f, CaseResult::of(eps), trace));
     }
     Ok(results)
 }
@@ -566,6 +729,28 @@ pub fn suspension(
     controller: &mut dyn Controller,
     cfg: &EvalConfig,
 ) -> Result<CaseResult, HafoError> {
+    Ok(suspension_recording(controller, cfg, None)?.0)
+}
+
+/// [`suspension`], also recording environment `trace_env`'s episode ([`run_episodes_traced`]); the result is
+/// that of [`suspension`].
+///
+/// # Errors
+/// See [`suspension`]; [`HafoError::BadEnvIndex`] if `trace_env` is not below `cfg.num_envs`.
+pub fn suspension_traced(
+    controller: &mut dyn Controller,
+    cfg: &EvalConfig,
+    trace_env: usize,
+) -> Result<(CaseResult, EpisodeTrace), HafoError> {
+    let (r, t) = suspension_recording(controller, cfg, Some(trace_env))?;
+    Ok((r, t.unwrap_or_default()))
+}
+
+fn suspension_recording(
+    controller: &mut dyn Controller,
+    cfg: &EvalConfig,
+    trace_env: Option<usize>,
+) -> Result<(CaseResult, Option<EpisodeTrace>), HafoError> {
     let scenarios: Vec<Scenario> = commands(cfg, cfg.num_envs, 0x5A5)
         .into_iter()
         .map(|c| Scenario {
@@ -574,7 +759,7 @@ pub fn suspension(
         })
         .collect();
     let base = cfg.env.forces.clone();
-    let eps = run_episodes(controller, cfg, &scenarios, |e| {
+    let setup = |e: &mut HafoEnvConfig| {
         e.forces.spring_enabled = true;
         e.forces.spring_episode_probability = 1.0;
         e.forces.spring = base.spring;
@@ -582,8 +767,17 @@ pub fn suspension(
         e.forces.activation.on_fraction = (1.0, 1.0);
         e.forces.activation.dropout_probability = 0.0;
         e.forces.curriculum.initial_level = 1.0;
-    })?;
-    Ok(CaseResult::of(eps))
+    };
+    Ok(match trace_env {
+        Some(k) => {
+            let (eps, t) = run_episodes_traced(controller, cfg, &scenarios, setup, k)?;
+            (CaseResult::of(eps), Some(t))
+        }
+        None => (
+            CaseResult::of(run_episodes(controller, cfg, &scenarios, setup)?),
+            None,
+        ),
+    })
 }
 
 /// How a Figure 4 thrust is applied.

@@ -8,8 +8,9 @@ use common::{quiet, started};
 
 use hafo::env::{layout, HafoG1Env, Scenario, Thrust};
 use hafo::eval::{
-    run_episodes, suspension, thrust_tolerance, Controller, EvalConfig, ExportedPolicy, ThrustMode,
-    ZeroActions,
+    hand_loads, hand_loads_traced, run_episodes, run_episodes_traced, suspension,
+    suspension_traced, thrust_tolerance, Controller, EvalConfig, ExportedPolicy,
+    HandForceDirection, ThrustMode, ZeroActions,
 };
 use hafo::ppo::{NetworkConfig, Runner, RunnerConfig, TrainConfig, VecEnv};
 use hafo::HafoError;
@@ -192,6 +193,90 @@ fn protocols_are_deterministic_and_measure_something() {
         assert!(!d.survived[1], "survived 2 kN from {} deg", d.direction_deg);
         assert!(d.max_survived_n <= 50.0);
     }
+}
+
+#[test]
+fn traces_record_one_episode_without_changing_the_results() {
+    let cfg = short_eval();
+    let scen = [
+        Scenario {
+            hand_forces: [[0.0, 0.0, -30.0], [12.0, 0.0, -16.0]],
+            command: Some([0.4, 0.0, 0.0]),
+            ..Scenario::default()
+        },
+        Scenario::default(),
+    ];
+    let plain = run_episodes(&mut ZeroActions, &cfg, &scen, |_| {}).unwrap();
+    let (stats, trace) = run_episodes_traced(&mut ZeroActions, &cfg, &scen, |_| {}, 0).unwrap();
+    assert_eq!(stats, plain);
+    // Every policy step up to the end (or the fall) is recorded, at increasing times.
+    let steps = (cfg.seconds / cfg.env.policy_dt()).round() as usize;
+    match trace.fell_at_s {
+        None => assert_eq!(trace.len(), steps),
+        Some(t) => assert!(trace.len() < steps && *trace.time_s.last().unwrap() < t),
+    }
+    assert!(trace.time_s.windows(2).all(|w| w[1] > w[0]));
+    // The per-step arm error after the settling time averages to the episode's E_upper.
+    let measured: Vec<f64> = trace
+        .time_s
+        .iter()
+        .zip(&trace.e_upper_rad)
+        .filter(|(t, _)| **t > cfg.settle_s)
+        .map(|(_, e)| *e)
+        .collect();
+    assert_eq!(measured.len(), stats[0].measured_steps);
+    let mean = measured.iter().sum::<f64>() / measured.len() as f64;
+    assert!(
+        (mean - stats[0].e_upper).abs() < 1e-12,
+        "{mean} vs {}",
+        stats[0].e_upper
+    );
+    // The hand forces are the scenario's (30 N and 20 N), from the first step on; no spring in this case.
+    for k in 0..trace.len() {
+        assert!(
+            (trace.left_hand_force_n[k] - 30.0).abs() < 1e-3,
+            "{}",
+            trace.left_hand_force_n[k]
+        );
+        assert!((trace.right_hand_force_n[k] - 20.0).abs() < 1e-3);
+        assert_eq!(trace.spring_force_n[k], 0.0);
+    }
+    assert!(trace.pelvis_height_m[0] > 0.5 && trace.pelvis_height_m[0] < 1.0);
+    assert!(matches!(
+        run_episodes_traced(&mut ZeroActions, &cfg, &scen, |_| {}, 2),
+        Err(HafoError::BadEnvIndex { index: 2, .. })
+    ));
+    // The protocols' traced versions give the protocols' results; the suspension's spring pulls.
+    let loads = hand_loads(&mut ZeroActions, &cfg, &[30.0], HandForceDirection::Down).unwrap();
+    let traced =
+        hand_loads_traced(&mut ZeroActions, &cfg, &[30.0], HandForceDirection::Down, 1).unwrap();
+    // (Compared as text: the fall-time statistics of a case without falls are NaN.)
+    assert_eq!(
+        format!("{:?}", (traced[0].0, &traced[0].1)),
+        format!("{:?}", (loads[0].0, &loads[0].1))
+    );
+    assert_eq!(traced[0].2.env, 1);
+    assert!(traced[0]
+        .2
+        .left_hand_force_n
+        .iter()
+        .all(|f| (f - 30.0).abs() < 1e-3));
+    // A lift by 1 m over 0.5 s from the start: the spring pulls within the short episode.
+    let mut lifted = cfg.clone();
+    let sus = &mut lifted.env.forces.suspension;
+    sus.hold_before_s = (0.0, 0.0);
+    sus.height_m = (1.0, 1.0);
+    sus.lift_s = (0.5, 0.5);
+    let (s, strace) = suspension_traced(&mut ZeroActions, &lifted, 0).unwrap();
+    assert_eq!(
+        format!("{s:?}"),
+        format!("{:?}", suspension(&mut ZeroActions, &lifted).unwrap())
+    );
+    assert!(
+        strace.spring_force_n.iter().any(|f| *f > 1.0),
+        "{:?}",
+        strace.spring_force_n
+    );
 }
 
 #[test]
