@@ -20,7 +20,7 @@ a user's (Unitree's ``g1_29dof_rev_1_0.xml``), joints mapped by name (``x`` or `
 
 Protocols (``--protocol``): ``hand-loads`` (Table 1: a constant downward force of 10, 30, 50 N on each rubber
 hand), ``suspension`` (Table 2: the pelvis spring-damper always engaged on its lift-hold-lower schedule at
-level 1), ``thrust`` (Figure 4: pelvis thrusts from 8 directions, sustained and for 1 s, 25-300 N, standing
+level 1, lifted high enough that every episode is suspended), ``thrust`` (Figure 4: pelvis thrusts from 8 directions, sustained and for 1 s, 25-300 N, standing
 command), ``none`` (no external force). Each prints one line per case in ``evaluate_g1``'s format:
 ``table1 hand_force_10N e_upper_rad=.. e_vel=.. delta_a=.. fell=.. fall_time_s=.. episodes=..``.
 
@@ -465,6 +465,10 @@ def main() -> None:
             r = run_case(robot, spec, env_cfg, policy, cmds, forces, args, rng)
             line("table1", f"hand_force_{f:g}N", r)
     elif args.protocol == "suspension":
+        # hafo::eval::suspension_lift_m: the lift is the spring's stretch at the robot's weight plus U(0.2, 0.5) m,
+        # so that every episode is suspended (the other schedule ranges as configured).
+        stretch = float(robot.model.body_mass.sum()) * 9.81 / float(env_cfg["forces"]["spring"]["stiffness"][2])
+        env_cfg["forces"]["suspension"]["height_m"] = [stretch + 0.2, stretch + 0.5]
         r = run_case(robot, spec, env_cfg, policy, cmds, [np.zeros(3), np.zeros(3)], args, rng, suspension=True)
         line("table2", "suspension", r)
     elif args.protocol == "thrust":

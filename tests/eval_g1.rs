@@ -261,11 +261,10 @@ fn traces_record_one_episode_without_changing_the_results() {
         .left_hand_force_n
         .iter()
         .all(|f| (f - 30.0).abs() < 1e-3));
-    // A lift by 1 m over 0.5 s from the start: the spring pulls within the short episode.
+    // A lift over 0.5 s from the start (to the protocol's height): the spring pulls within the short episode.
     let mut lifted = cfg.clone();
     let sus = &mut lifted.env.forces.suspension;
     sus.hold_before_s = (0.0, 0.0);
-    sus.height_m = (1.0, 1.0);
     sus.lift_s = (0.5, 0.5);
     let (s, strace) = suspension_traced(&mut ZeroActions, &lifted, 0).unwrap();
     assert_eq!(
@@ -277,6 +276,42 @@ fn traces_record_one_episode_without_changing_the_results() {
         "{:?}",
         strace.spring_force_n
     );
+}
+
+#[test]
+fn table2_lifts_every_episode_off_the_ground() {
+    // The training range of lift heights suspends few episodes; the protocol draws its own (its other
+    // durations stay): here a lift over 0.5 s from the start, then a long hold.
+    let mut cfg = short_eval();
+    cfg.seconds = 2.5;
+    let sus = &mut cfg.env.forces.suspension;
+    sus.hold_before_s = (0.0, 0.0);
+    sus.height_m = (0.0, 0.1);
+    sus.lift_s = (0.5, 0.5);
+    sus.hold_s = (5.0, 5.0);
+    let mass = hafo::robots::g1_29dof().model.total_mass();
+    let weight = mass * 9.81;
+    let (lo, hi) = hafo::eval::suspension_lift_m(mass, 200.0).unwrap();
+    assert!((lo - (weight / 200.0 + 0.2)).abs() < 1e-12 && (hi - lo - 0.3).abs() < 1e-12);
+    for env in 0..cfg.num_envs {
+        let (_, t) = suspension_traced(&mut ZeroActions, &cfg, env).unwrap();
+        assert!(
+            t.fell_at_s.is_none(),
+            "environment {env} fell at {:?}",
+            t.fell_at_s
+        );
+        let z0 = t.pelvis_height_m[0];
+        let top = t.pelvis_height_m.iter().copied().fold(f64::MIN, f64::max);
+        assert!(
+            top > z0 + 0.1,
+            "environment {env}: pelvis {z0:.3} → at most {top:.3} m"
+        );
+        let pull = t.spring_force_n.iter().copied().fold(0.0, f64::max);
+        assert!(
+            pull > weight,
+            "environment {env}: spring at most {pull:.0} N, weight {weight:.0} N"
+        );
+    }
 }
 
 #[test]
