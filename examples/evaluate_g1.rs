@@ -1,30 +1,36 @@
-//! Runs the HAFO paper's simulation protocols (Table 1 hand loads, Table 2 suspension, Figure 4 thrusts) on a
-//! policy exported by `train_g1`, on the policy shipped in `policies/g1_hafo/`, or on the zero-action baseline:
+//! Runs the HAFO paper's simulation protocols (Table 1 hand loads, Table 2 suspension, Figure 4 thrusts) on
+//! policies exported by `train_g1`, on the policy shipped in `policies/g1_hafo/`, or on the zero-action baseline,
+//! and optionally writes a report of them the way the paper shows them:
 //!
-//! `cargo run --release --example evaluate_g1 -- [--policy runs/train_g1/policy.json | --zero-actions]
+//! `cargo run --release --example evaluate_g1 -- [--policy runs/train_g1/policy.json]... [--zero-actions]
 //! [--protocol hand-loads|suspension|thrust|none|all] [--envs N] [--seconds T] [--seed S] [--threads K]
-//! [--alpha A] [--random-directions] [--motions PATH]`
+//! [--alpha A] [--random-directions] [--motions PATH] [--report DIR] [--font TTF]`
 //!
-//! Without `--policy` the shipped policy is evaluated; `--zero-actions` sets every action to zero (legs at the
-//! default pose, arms open-loop on the reference). The environment configuration is read from `env_config.json`
-//! beside the policy; `--motions PATH` plays arm motions from a file or folder (docs/reproducing.md, "Arm
-//! motions") instead of the motions or sinusoids recorded there. Output: one line per case, `protocol case metric=mean±std ...` (docs/reproducing.md
-//! explains the metrics).
+//! Without `--policy` or `--zero-actions` the shipped policy is evaluated. `--policy` may be repeated, and
+//! `--zero-actions` (every action zero: legs at the default pose, arms open-loop on the reference) added, to
+//! evaluate several side by side. Each policy's environment configuration is read from `env_config.json` beside
+//! it; `--motions PATH` plays arm motions from a file or folder (docs/reproducing.md, "Arm motions") instead of
+//! the motions or sinusoids recorded there. Output: one line per case, `protocol case metric=mean±std ...`
+//! (docs/reproducing.md explains the metrics). `--report DIR` also writes `DIR/report.md` (the paper's Tables 1
+//! and 2 and Figure 4 as markdown tables, a column per policy beside the paper's numbers) and its PNG figures,
+//! whose text uses the TrueType font `--font` (default DejaVu Sans, `fonts-dejavu-core`); see
+//! docs/reproducing.md, "Report".
 
 use std::path::PathBuf;
 
 use hafo::env::HafoEnvConfig;
-use hafo::eval::{
-    hand_loads, suspension, thrust_tolerance, CaseResult, Controller, EvalConfig, ExportedPolicy,
-    HandForceDirection, MeanStd, ThrustMode, ZeroActions,
-};
+use hafo::eval::{Controller, EvalConfig, ExportedPolicy, HandForceDirection, ZeroActions};
 use hafo::motion::MotionConfig;
+use hafo::report::{
+    evaluate, git_commit, make_unique, policy_name, policy_variant, shell_command, Protocols,
+    ReportSettings, ReportWriter,
+};
 
 /// The policy shipped with the repository.
 const SHIPPED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/policies/g1_hafo/policy.json");
 
 struct Args {
-    policy: Option<PathBuf>,
+    policies: Vec<PathBuf>,
     zero: bool,
     protocol: String,
     envs: usize,
@@ -34,11 +40,13 @@ struct Args {
     random_directions: bool,
     alpha: f64,
     motions: Option<PathBuf>,
+    report: Option<PathBuf>,
+    font: PathBuf,
 }
 
-fn parse_args() -> Result<Args, String> {
+fn parse_args(argv: &[String]) -> Result<Args, String> {
     let mut a = Args {
-        policy: None,
+        policies: Vec::new(),
         zero: false,
         protocol: "all".into(),
         envs: 16,
@@ -48,8 +56,9 @@ fn parse_args() -> Result<Args, String> {
         random_directions: false,
         alpha: 1.0,
         motions: None,
+        report: None,
+        font: PathBuf::from(hafo::plot::DEFAULT_FONT),
     };
-    let argv: Vec<String> = std::env::args().skip(1).collect();
     let mut it = argv.iter();
     while let Some(flag) = it.next() {
         if flag == "--random-directions" {
@@ -66,7 +75,7 @@ fn parse_args() -> Result<Args, String> {
             .clone();
         let int = |v: &str| v.parse::<u64>().map_err(|e| format!("{flag} {v}: {e}"));
         match flag.as_str() {
-            "--policy" => a.policy = Some(PathBuf::from(value)),
+            "--policy" => a.policies.push(PathBuf::from(value)),
             "--protocol" => a.protocol = value,
             "--envs" => a.envs = int(&value)? as usize,
             "--seconds" => {
@@ -82,138 +91,146 @@ fn parse_args() -> Result<Args, String> {
             }
             "--threads" => a.threads = int(&value)?.max(1) as usize,
             "--motions" => a.motions = Some(PathBuf::from(value)),
+            "--report" => a.report = Some(PathBuf::from(value)),
+            "--font" => a.font = PathBuf::from(value),
             other => {
                 return Err(format!(
-                    "unknown flag {other} (use --policy --zero-actions --protocol --envs --seconds --seed --threads --alpha --random-directions --motions)"
+                    "unknown flag {other} (use --policy --zero-actions --protocol --envs --seconds --seed --threads \
+                     --alpha --random-directions --motions --report --font)"
                 ))
             }
         }
     }
-    if !["hand-loads", "suspension", "thrust", "none", "all"].contains(&a.protocol.as_str()) {
-        return Err(format!(
-            "--protocol {}: use hand-loads, suspension, thrust, none or all",
-            a.protocol
-        ));
-    }
     Ok(a)
 }
 
-/// `mean±std`, or `n/a` when no episode reached the measured window.
-fn stat(s: &MeanStd) -> String {
-    if s.count == 0 {
-        "n/a".into()
-    } else {
-        format!("{:.3}±{:.3}", s.mean, s.std)
+/// What to evaluate: a policy export, or the zero-action baseline.
+enum Subject {
+    Policy(PathBuf),
+    Zero,
+}
+
+fn main() -> std::process::ExitCode {
+    match run() {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("evaluate_g1: {e}");
+            std::process::ExitCode::FAILURE
+        }
     }
 }
 
-fn line(protocol: &str, case: &str, r: &CaseResult) {
-    println!(
-        "{protocol} {case} e_upper_rad={} e_vel={} delta_a={} fell={:.2} fall_time_s={} episodes={}",
-        stat(&r.e_upper),
-        stat(&r.e_vel),
-        stat(&r.action_rate),
-        r.fall_fraction,
-        stat(&r.fall_time),
-        r.episodes.len()
-    );
-}
-
-fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let args = parse_args()?;
-    if args.zero && args.policy.is_some() {
-        return Err("--zero-actions and --policy exclude each other".into());
+fn run() -> Result<(), Box<dyn std::error::Error>> {
+    let argv: Vec<String> = std::env::args().skip(1).collect();
+    let args = parse_args(&argv)?;
+    let mut protocols = Protocols::named(&args.protocol)?;
+    if args.random_directions {
+        protocols.hand_force_direction = HandForceDirection::Random;
     }
-    let policy = match (&args.policy, args.zero) {
-        (Some(p), _) => Some(p.clone()),
-        (None, false) => {
-            let shipped = PathBuf::from(SHIPPED);
-            if !shipped.exists() {
-                return Err(format!(
-                    "no shipped policy at {SHIPPED} yet: pass --policy PATH (a train_g1 export) or --zero-actions"
-                )
-                .into());
-            }
-            Some(shipped)
-        }
-        (None, true) => None,
-    };
-    let mut env = HafoEnvConfig::default();
-    let mut controller: Box<dyn Controller> = match &policy {
-        Some(p) => {
-            let env_file = p.with_file_name("env_config.json");
-            if env_file.exists() {
-                env = serde_json::from_str(&std::fs::read_to_string(&env_file)?)?;
-                println!("# environment configuration: {}", env_file.display());
-            }
-            println!("# policy: {}", p.display());
-            Box::new(ExportedPolicy::load(p)?)
-        }
-        None => {
-            println!("# policy: none (zero actions: default legs, open-loop arms)");
-            Box::new(ZeroActions)
-        }
-    };
-    // Arm motions: the flag's path (with the recorded filter settings, if any), else what env_config.json says.
-    if let Some(path) = &args.motions {
-        let recorded = env.motions.take().unwrap_or_default();
-        env.motions = Some(MotionConfig {
-            path: path.clone(),
-            ..recorded
-        });
+    let mut subjects: Vec<Subject> = args.policies.iter().cloned().map(Subject::Policy).collect();
+    if args.zero {
+        subjects.push(Subject::Zero);
     }
-    match &env.motions {
-        Some(m) => println!("# arm motions: {}", m.path.display()),
-        None => println!("# arm motions: random sinusoids (no --motions)"),
+    if subjects.is_empty() {
+        let shipped = PathBuf::from(SHIPPED);
+        if !shipped.exists() {
+            return Err(format!(
+                "no shipped policy at {SHIPPED} yet: pass --policy PATH (a train_g1 export) or --zero-actions"
+            )
+            .into());
+        }
+        subjects.push(Subject::Policy(shipped));
     }
-    let cfg = EvalConfig {
+    // The report folder and the font are checked before the (long) evaluation.
+    let writer = args
+        .report
+        .as_ref()
+        .map(|dir| ReportWriter::prepare(dir, &args.font))
+        .transpose()?;
+    let mut names: Vec<String> = subjects
+        .iter()
+        .map(|s| match s {
+            Subject::Policy(p) => policy_name(p),
+            Subject::Zero => "zero-actions".into(),
+        })
+        .collect();
+    make_unique(&mut names);
+    let mut cfg = EvalConfig {
         num_envs: args.envs,
         seconds: args.seconds,
         seed: args.seed,
         threads: args.threads,
         alpha: args.alpha,
-        env,
         ..EvalConfig::default()
     };
     cfg.validate()?;
-    let all = args.protocol == "all";
-    if all || args.protocol == "hand-loads" {
-        let dir = if args.random_directions {
-            HandForceDirection::Random
-        } else {
-            HandForceDirection::Down
+    let mut results = Vec::new();
+    for (subject, name) in subjects.iter().zip(&names) {
+        let mut env = HafoEnvConfig::default();
+        let mut notes = Vec::new();
+        let (mut controller, source): (Box<dyn Controller>, String) = match subject {
+            Subject::Policy(p) => {
+                let env_file = p.with_file_name("env_config.json");
+                if env_file.exists() {
+                    env = serde_json::from_str(&std::fs::read_to_string(&env_file)?)
+                        .map_err(|e| format!("{}: {e}", env_file.display()))?;
+                    println!("# environment configuration: {}", env_file.display());
+                    notes.push(format!("environment configuration: {}", env_file.display()));
+                }
+                println!("# policy: {}", p.display());
+                (Box::new(ExportedPolicy::load(p)?), p.display().to_string())
+            }
+            Subject::Zero => {
+                println!("# policy: none (zero actions: default legs, open-loop arms)");
+                (
+                    Box::new(ZeroActions),
+                    "zero actions (default legs, open-loop arms)".into(),
+                )
+            }
         };
-        for (f, r) in hand_loads(controller.as_mut(), &cfg, &[10.0, 30.0, 50.0], dir)? {
-            line("table1", &format!("hand_force_{f}N"), &r);
+        // Arm motions: the flag's path (with the recorded filter settings, if any), else what env_config.json
+        // says.
+        if let Some(path) = &args.motions {
+            let recorded = env.motions.take().unwrap_or_default();
+            env.motions = Some(MotionConfig {
+                path: path.clone(),
+                ..recorded
+            });
         }
-    }
-    if args.protocol == "none" {
-        // No external force at all: the Table 1 set-up at 0 N (what the policy does on its own).
-        for (_, r) in hand_loads(controller.as_mut(), &cfg, &[0.0], HandForceDirection::Down)? {
-            line("none", "no_force", &r);
+        let motions = match &env.motions {
+            Some(m) => format!("arm motions: {}", m.path.display()),
+            None => "arm motions: random sinusoids (no --motions)".into(),
+        };
+        println!("# {motions}");
+        notes.push(motions);
+        cfg.env = env;
+        let mut r = evaluate(
+            controller.as_mut(),
+            &cfg,
+            &protocols,
+            name,
+            &source,
+            |line| println!("{line}"),
+        )?;
+        r.notes = notes;
+        if let Subject::Policy(p) = subject {
+            r.variant = policy_variant(p);
         }
+        results.push(r);
     }
-    if all || args.protocol == "suspension" {
-        let r = suspension(controller.as_mut(), &cfg)?;
-        line("table2", "suspension", &r);
-    }
-    if all || args.protocol == "thrust" {
-        let magnitudes: Vec<f64> = (1..=12).map(|k| 25.0 * k as f64).collect();
-        for (name, mode) in [
-            ("sustained", ThrustMode::Sustained),
-            ("transient_1s", ThrustMode::Transient(1.0)),
-        ] {
-            let res = thrust_tolerance(controller.as_mut(), &cfg, 8, &magnitudes, mode)?;
-            let cells: Vec<String> = res
-                .iter()
-                .map(|d| format!("{:.0}deg={:.0}N", d.direction_deg, d.max_survived_n))
-                .collect();
-            let early: usize = res.iter().map(|d| d.fell_before_thrust).sum();
-            println!(
-                "figure4 {name} max_survived {} fell_before_thrust={early}/{}",
-                cells.join(" "),
-                8 * magnitudes.len()
-            );
+    if let Some(writer) = writer {
+        let mut command = vec!["cargo run --release --example evaluate_g1 --".to_string()];
+        command.push(shell_command(&argv));
+        let settings = ReportSettings {
+            command: command.join(" "),
+            commit: git_commit(env!("CARGO_MANIFEST_DIR").as_ref()),
+            eval: cfg,
+            protocols,
+        };
+        let files = writer.write(&settings, &results)?;
+        println!("# report: {}", files.markdown.display());
+        for f in &files.figures {
+            println!("# figure: {}", f.display());
         }
     }
     Ok(())

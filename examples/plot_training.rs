@@ -24,7 +24,7 @@ fn parse_args() -> Result<Args, String> {
     let mut a = Args {
         metrics: PathBuf::from("runs/train_g1/metrics.csv"),
         out: PathBuf::from("curve.png"),
-        font: PathBuf::from("/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf"),
+        font: PathBuf::from(hafo::plot::DEFAULT_FONT),
     };
     let argv: Vec<String> = std::env::args().skip(1).collect();
     let mut it = argv.iter();
@@ -74,18 +74,7 @@ fn read_columns(path: &PathBuf) -> Result<HashMap<String, Vec<f64>>, String> {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args = parse_args()?;
-    let font = std::fs::read(&args.font).map_err(|e| {
-        format!(
-            "font {}: {e} (install fonts-dejavu-core or pass --font)",
-            args.font.display()
-        )
-    })?;
-    plotters::style::register_font(
-        "sans-serif",
-        FontStyle::Normal,
-        Box::leak(font.into_boxed_slice()),
-    )
-    .map_err(|_| "the font could not be read as TrueType")?;
+    hafo::plot::register_font(&args.font)?;
     let cols = read_columns(&args.metrics)?;
     let get = |k: &str| cols.get(k).cloned().unwrap_or_default();
     // Wall-clock minutes: running sum of collection and learning time.

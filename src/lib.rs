@@ -3,7 +3,8 @@
 //! paper's simulation evaluation protocols ([`eval`]: Table 1 hand loads, Table 2 suspension, Figure 4
 //! thrusts) for exported policies, the arm-motion library of the upper-body reference ([`motion`]: retargeted
 //! motion files, resampled, feasibility-filtered, sampled per episode), and the robot standing under PD from its default pose ([`stand`]: the MuJoCo
-//! comparison set-up).
+//! comparison set-up). [`report`] renders the protocols' results the way the paper shows them (markdown tables
+//! beside the paper's numbers, PNG figures drawn with [`plot`]).
 pub use hafo_dynamics as dynamics;
 pub use hafo_forces as forces;
 pub use hafo_ik as ik;
@@ -16,7 +17,9 @@ pub mod env;
 pub mod error;
 pub mod eval;
 pub mod motion;
+pub mod plot;
 pub mod presets;
+pub mod report;
 pub mod stand;
 
 pub use env::{HafoEnvConfig, HafoG1Env};
