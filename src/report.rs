@@ -1093,7 +1093,7 @@ fn rings(r_max: f64) -> Vec<f64> {
 }
 
 fn draw_thrust_polar(path: &Path, policies: &[PolicyResults]) -> DrawResult {
-    let root = BitMapBackend::new(path, (1300, 700)).into_drawing_area();
+    let root = BitMapBackend::new(path, (1300, 860)).into_drawing_area();
     root.fill(&WHITE)?;
     let with: Vec<(usize, &PolicyResults, &ThrustResults)> = policies
         .iter()
@@ -1106,7 +1106,10 @@ fn draw_thrust_polar(path: &Path, policies: &[PolicyResults]) -> DrawResult {
         .fold(1.0, f64::max);
     let transient_s = with.first().map_or(1.0, |(_, _, t)| t.transient_s);
     let panels = root.split_evenly((1, 2));
-    for (side, area) in panels.iter().enumerate() {
+    for (side, panel) in panels.iter().enumerate() {
+        // The polar plot on a square area; the legend on the strip below it.
+        let (area, strip) = panel.split_vertically(700);
+        let area = &area;
         let title = if side == 0 {
             "sustained thrust".to_string()
         } else {
@@ -1147,7 +1150,7 @@ fn draw_thrust_polar(path: &Path, policies: &[PolicyResults]) -> DrawResult {
                 text_style(15).pos(Pos::new(HPos::Center, VPos::Center)),
             )))?;
         }
-        for (k, p, t) in &with {
+        for (entry, (k, p, t)) in with.iter().enumerate() {
             let res = if side == 0 {
                 &t.sustained
             } else {
@@ -1169,21 +1172,17 @@ fn draw_thrust_polar(path: &Path, policies: &[PolicyResults]) -> DrawResult {
             } else {
                 p.name.clone()
             };
-            chart
-                .draw_series(LineSeries::new(pts.clone(), c.stroke_width(3)))?
-                .label(label)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3))
-                });
+            chart.draw_series(LineSeries::new(pts.clone(), c.stroke_width(3)))?;
             chart.draw_series(pts.iter().map(|&q| Circle::new(q, 4, c.filled())))?;
+            // Legend: six entries per column.
+            let (col, row) = ((entry / 6) as i32, (entry % 6) as i32);
+            let (x, y) = (30 + 320 * col, 14 + 24 * row);
+            strip.draw(&PathElement::new(
+                vec![(x, y + 8), (x + 22, y + 8)],
+                c.stroke_width(3),
+            ))?;
+            strip.draw(&Text::new(label, (x + 30, y), text_style(15)))?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font((FONT_FAMILY, 15))
-            .draw()?;
     }
     root.present()?;
     Ok(())

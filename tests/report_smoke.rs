@@ -183,7 +183,7 @@ fn check_report(report: &Path, columns: &[&str], out: &Output) {
     assert!(md.contains("| 0.22±0.04 |") && md.contains("| 0.38±0.16 |"));
     let second = columns.len() > 1;
     for (file, size, two) in [
-        ("figure4_thrust.png", (1300, 700), second),
+        ("figure4_thrust.png", (1300, 860), second),
         ("bars_table1_hand_loads.png", (1400, 600), second),
         ("bars_table2_suspension.png", (1200, 600), second),
         ("bars_figure4_thrust.png", (900, 600), second),
