@@ -19,6 +19,10 @@
 //!   for 1 s, of increasing magnitude: the largest magnitude survived in each direction (every smaller one
 //!   survived too).
 //!
+//! [`run_episodes_traced`], [`hand_loads_traced`] and [`suspension_traced`] also record one episode step by step
+//! ([`EpisodeTrace`]: pelvis height, spring and hand forces, tracking errors) without changing the results; the
+//! report ([`crate::report`]) draws them.
+//!
 //! Metric definitions (the paper gives formulas without vector norms; these are our readings):
 //! `E_upper` = mean over the 14 arm joints of `|q_ref − q|`; `E_vel` = Euclidean norm of the error of
 //! (vx, vy, yaw rate) with the velocities measured in the base frame (as commanded); `Δa` = mean over the
@@ -322,6 +326,77 @@ pub struct EpisodeStats {
     pub measured_steps: usize,
 }
 
+/// One environment's episode, policy step by policy step (after each step, up to the fall): what the report's
+/// trace figure draws.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeTrace {
+    /// The environment recorded.
+    pub env: usize,
+    /// Episode time after the step (s).
+    pub time_s: Vec<f64>,
+    /// Pelvis (base) height above the ground plane (m).
+    pub pelvis_height_m: Vec<f64>,
+    /// Magnitude of the pelvis spring-damper force (N; read from the privileged observation, so each component
+    /// is clipped at the observation clip / force scale, 1000 N by default).
+    pub spring_force_n: Vec<f64>,
+    /// Magnitude of the force on the left hand (N, as the spring force).
+    pub left_hand_force_n: Vec<f64>,
+    /// Magnitude of the force on the right hand (N).
+    pub right_hand_force_n: Vec<f64>,
+    /// Arm tracking error `|q_ref − q|` averaged over the 14 arm joints (rad): `E_upper` of this step.
+    pub e_upper_rad: Vec<f64>,
+    /// Velocity tracking error of this step (`E_vel`).
+    pub e_vel: Vec<f64>,
+    /// Episode time of the fall, if it fell (the trace ends there).
+    pub fell_at_s: Option<f64>,
+}
+
+impl EpisodeTrace {
+    /// Appends environment `i`'s current state.
+    fn record(&mut self, env: &HafoG1Env, i: usize, idx_q: &[usize]) -> Result<(), HafoError> {
+        let (q, v) = env.robot_state(i)?;
+        let mut q_arm = [0.0; NUM_UPPER];
+        for k in 0..NUM_UPPER {
+            q_arm[k] = q[idx_q[NUM_LOWER + k]];
+        }
+        let (_, critic) = env.observation(i)?;
+        let scale = env.config().obs_scales.force;
+        let norm = |at: usize| {
+            (0..3)
+                .map(|k| f64::from(critic[at + k]).powi(2))
+                .sum::<f64>()
+                .sqrt()
+                / scale
+        };
+        let c = env.command(i)?;
+        self.time_s.push(env.episode_time(i)?);
+        self.pelvis_height_m.push(q[2]);
+        self.spring_force_n
+            .push(norm(crate::env::layout::SPRING_FORCE));
+        self.left_hand_force_n
+            .push(norm(crate::env::layout::LEFT_HAND_FORCE));
+        self.right_hand_force_n
+            .push(norm(crate::env::layout::RIGHT_HAND_FORCE));
+        self.e_upper_rad
+            .push(upper_error(env.upper_reference(i)?, &q_arm));
+        self.e_vel
+            .push(velocity_error([c[0], c[1], c[2]], [v[0], v[1], v[5]]));
+        Ok(())
+    }
+
+    /// Number of recorded steps.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.time_s.len()
+    }
+
+    /// Whether nothing was recorded.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.time_s.is_empty()
+    }
+}
+
 /// Summary of a protocol case.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CaseResult {
@@ -405,6 +480,43 @@ pub fn run_episodes(
     scenarios: &[Scenario],
     setup: impl FnOnce(&mut HafoEnvConfig),
 ) -> Result<Vec<EpisodeStats>, HafoError> {
+    run_episodes_recording(controller, cfg, scenarios, setup, None)
+}
+
+/// As [`run_episodes`], also recording environment `trace_env`'s episode step by step ([`EpisodeTrace`]). The
+/// recording only reads the simulation: the statistics are those of [`run_episodes`].
+///
+/// # Errors
+/// As [`run_episodes`]; [`HafoError::BadEnvIndex`] if `trace_env` is not below `scenarios.len()`.
+pub fn run_episodes_traced(
+    controller: &mut dyn Controller,
+    cfg: &EvalConfig,
+    scenarios: &[Scenario],
+    setup: impl FnOnce(&mut HafoEnvConfig),
+    trace_env: usize,
+) -> Result<(Vec<EpisodeStats>, EpisodeTrace), HafoError> {
+    if trace_env >= scenarios.len() {
+        return Err(HafoError::BadEnvIndex {
+            index: trace_env,
+            num_envs: scenarios.len(),
+        });
+    }
+    let mut trace = EpisodeTrace {
+        env: trace_env,
+        ..EpisodeTrace::default()
+    };
+    let stats = run_episodes_recording(controller, cfg, scenarios, setup, Some(&mut trace))?;
+    Ok((stats, trace))
+}
+
+/// The loop of [`run_episodes`], with an optional recording of one environment.
+fn run_episodes_recording(
+    controller: &mut dyn Controller,
+    cfg: &EvalConfig,
+    scenarios: &[Scenario],
+    setup: impl FnOnce(&mut HafoEnvConfig),
+    mut trace: Option<&mut EpisodeTrace>,
+) -> Result<Vec<EpisodeStats>, HafoError> {
     cfg.validate()?;
     let n = scenarios.len();
     if n == 0 {
@@ -441,6 +553,16 @@ pub fn run_episodes(
             .map(|i| env.episode_time(i))
             .collect::<Result<_, _>>()?;
         env.step(&actions, &mut out)?;
+        if let Some(tr) = trace.as_deref_mut() {
+            let i = tr.env;
+            if fell_at[i].is_none() {
+                if out.dones[i] && !out.time_outs[i] {
+                    tr.fell_at_s = Some(t_before[i] + dt);
+                } else {
+                    tr.record(&env, i, &idx_q)?;
+                }
+            }
+        }
         for i in 0..n {
             if fell_at[i].is_some() {
                 continue;
@@ -529,6 +651,41 @@ pub fn hand_loads(
     magnitudes: &[f64],
     direction: HandForceDirection,
 ) -> Result<Vec<(f64, CaseResult)>, HafoError> {
+    Ok(
+        hand_loads_recording(controller, cfg, magnitudes, direction, None)?
+            .into_iter()
+            .map(|(f, r, _)| (f, r))
+            .collect(),
+    )
+}
+
+/// [`hand_loads`], also recording environment `trace_env`'s episode of every magnitude
+/// ([`run_episodes_traced`]); the results are those of [`hand_loads`].
+///
+/// # Errors
+/// See [`hand_loads`]; [`HafoError::BadEnvIndex`] if `trace_env` is not below `cfg.num_envs`.
+pub fn hand_loads_traced(
+    controller: &mut dyn Controller,
+    cfg: &EvalConfig,
+    magnitudes: &[f64],
+    direction: HandForceDirection,
+    trace_env: usize,
+) -> Result<Vec<(f64, CaseResult, EpisodeTrace)>, HafoError> {
+    Ok(
+        hand_loads_recording(controller, cfg, magnitudes, direction, Some(trace_env))?
+            .into_iter()
+            .map(|(f, r, t)| (f, r, t.unwrap_or_default()))
+            .collect(),
+    )
+}
+
+fn hand_loads_recording(
+    controller: &mut dyn Controller,
+    cfg: &EvalConfig,
+    magnitudes: &[f64],
+    direction: HandForceDirection,
+    trace_env: Option<usize>,
+) -> Result<Vec<(f64, CaseResult, Option<EpisodeTrace>)>, HafoError> {
     let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed ^ 0x7AB1);
     let cmds = commands(cfg, cfg.num_envs, 0xC0DE);
     let mut results = Vec::new();
@@ -556,8 +713,14 @@ pub fn hand_loads(
                 }
             })
             .collect();
-        let eps = run_episodes(controller, cfg, &scenarios, |_| {})?;
-        results.push((f, CaseResult::of(eps)));
+        let (eps, trace) = match trace_env {
+            Some(k) => {
+                let (eps, t) = run_episodes_traced(controller, cfg, &scenarios, |_| {}, k)?;
+                (eps, Some(t))
+            }
+            None => (run_episodes(controller, cfg, &scenarios, |_| {})?, None),
+        };
+        results.push((f, CaseResult::of(eps), trace));
     }
     Ok(results)
 }
@@ -570,8 +733,35 @@ fn lower_hemisphere(rng: &mut ChaCha8Rng) -> [f64; 3] {
     [s * phi.cos(), s * phi.sin(), z]
 }
 
+/// Table 2's lift beyond the spring's stretch at the robot's weight (m): drawn per episode, uniform (ours; the
+/// paper gives no heights). See [`suspension_lift_m`].
+pub const SUSPENSION_CLEARANCE_M: (f64, f64) = (0.2, 0.5);
+
+/// Table 2's lift height range (m) for a robot of `mass_kg` on a spring of vertical stiffness `stiffness_z`
+/// (N/m): the stretch `m g / K_z` at which the spring carries the robot's weight plus
+/// [`SUSPENSION_CLEARANCE_M`], so that every episode's pelvis is lifted 0.2–0.5 m beyond the point where the
+/// feet unload (the training range U(0, 2) m suspends only the ≈ 14 % of episodes drawn above 1.64 m).
+///
+/// # Errors
+/// [`HafoError::InvalidConfig`] if the stiffness or the mass is not positive and finite.
+pub fn suspension_lift_m(mass_kg: f64, stiffness_z: f64) -> Result<(f64, f64), HafoError> {
+    if !(stiffness_z.is_finite() && stiffness_z > 0.0 && mass_kg.is_finite() && mass_kg > 0.0) {
+        return Err(HafoError::InvalidConfig {
+            field: "forces.spring.stiffness",
+            value: format!("{stiffness_z} N/m for {mass_kg} kg"),
+            reason: "Table 2 needs a vertical stiffness that can lift the robot",
+        });
+    }
+    let stretch = mass_kg * 9.81 / stiffness_z;
+    Ok((
+        stretch + SUSPENSION_CLEARANCE_M.0,
+        stretch + SUSPENSION_CLEARANCE_M.1,
+    ))
+}
+
 /// Table 2: `cfg.num_envs` episodes with the pelvis spring-damper always on (no drop-outs), following the
-/// configured suspension schedule at curriculum level 1.
+/// configured suspension schedule at curriculum level 1 with the lift height drawn from
+/// [`suspension_lift_m`], so every episode is suspended (its other durations as configured).
 ///
 /// # Errors
 /// See [`run_episodes`].
@@ -579,6 +769,28 @@ pub fn suspension(
     controller: &mut dyn Controller,
     cfg: &EvalConfig,
 ) -> Result<CaseResult, HafoError> {
+    Ok(suspension_recording(controller, cfg, None)?.0)
+}
+
+/// [`suspension`], also recording environment `trace_env`'s episode ([`run_episodes_traced`]); the result is
+/// that of [`suspension`].
+///
+/// # Errors
+/// See [`suspension`]; [`HafoError::BadEnvIndex`] if `trace_env` is not below `cfg.num_envs`.
+pub fn suspension_traced(
+    controller: &mut dyn Controller,
+    cfg: &EvalConfig,
+    trace_env: usize,
+) -> Result<(CaseResult, EpisodeTrace), HafoError> {
+    let (r, t) = suspension_recording(controller, cfg, Some(trace_env))?;
+    Ok((r, t.unwrap_or_default()))
+}
+
+fn suspension_recording(
+    controller: &mut dyn Controller,
+    cfg: &EvalConfig,
+    trace_env: Option<usize>,
+) -> Result<(CaseResult, Option<EpisodeTrace>), HafoError> {
     let scenarios: Vec<Scenario> = commands(cfg, cfg.num_envs, 0x5A5)
         .into_iter()
         .map(|c| Scenario {
@@ -587,16 +799,30 @@ pub fn suspension(
         })
         .collect();
     let base = cfg.env.forces.clone();
-    let eps = run_episodes(controller, cfg, &scenarios, |e| {
+    let mass = hafo_robots::g1_29dof_with(&hafo_robots::LoadOptions::default())?
+        .model
+        .total_mass();
+    let lift = suspension_lift_m(mass, base.spring.stiffness.z)?;
+    let setup = |e: &mut HafoEnvConfig| {
         e.forces.spring_enabled = true;
         e.forces.spring_episode_probability = 1.0;
         e.forces.spring = base.spring;
         e.forces.suspension = base.suspension;
+        e.forces.suspension.height_m = lift;
         e.forces.activation.on_fraction = (1.0, 1.0);
         e.forces.activation.dropout_probability = 0.0;
         e.forces.curriculum.initial_level = 1.0;
-    })?;
-    Ok(CaseResult::of(eps))
+    };
+    Ok(match trace_env {
+        Some(k) => {
+            let (eps, t) = run_episodes_traced(controller, cfg, &scenarios, setup, k)?;
+            (CaseResult::of(eps), Some(t))
+        }
+        None => (
+            CaseResult::of(run_episodes(controller, cfg, &scenarios, setup)?),
+            None,
+        ),
+    })
 }
 
 /// How a Figure 4 thrust is applied.
@@ -698,6 +924,18 @@ pub fn thrust_tolerance(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn table2_lift_clears_the_weight() {
+        let (lo, hi) = suspension_lift_m(33.341_142_02, 200.0).unwrap();
+        // 327 N of weight stretch a 200 N/m spring by 1.635 m; 0.2–0.5 m more lifts the robot.
+        assert!(
+            (lo - 1.835_383).abs() < 1e-6 && (hi - 2.135_383).abs() < 1e-6,
+            "{lo} {hi}"
+        );
+        assert!(suspension_lift_m(33.0, 0.0).is_err());
+        assert!(suspension_lift_m(f64::NAN, 200.0).is_err());
+    }
 
     #[test]
     fn metric_formulas() {

@@ -8,8 +8,9 @@ use common::{quiet, started};
 
 use hafo::env::{layout, HafoG1Env, Scenario, Thrust};
 use hafo::eval::{
-    run_episodes, suspension, thrust_tolerance, Controller, EvalConfig, ExportedPolicy, ThrustMode,
-    ZeroActions,
+    hand_loads, hand_loads_traced, run_episodes, run_episodes_traced, suspension,
+    suspension_traced, thrust_tolerance, Controller, EvalConfig, ExportedPolicy,
+    HandForceDirection, ThrustMode, ZeroActions,
 };
 use hafo::ppo::{NetworkConfig, Runner, RunnerConfig, TrainConfig, VecEnv};
 use hafo::HafoError;
@@ -191,6 +192,125 @@ fn protocols_are_deterministic_and_measure_something() {
     for d in &t {
         assert!(!d.survived[1], "survived 2 kN from {} deg", d.direction_deg);
         assert!(d.max_survived_n <= 50.0);
+    }
+}
+
+#[test]
+fn traces_record_one_episode_without_changing_the_results() {
+    let cfg = short_eval();
+    let scen = [
+        Scenario {
+            hand_forces: [[0.0, 0.0, -30.0], [12.0, 0.0, -16.0]],
+            command: Some([0.4, 0.0, 0.0]),
+            ..Scenario::default()
+        },
+        Scenario::default(),
+    ];
+    let plain = run_episodes(&mut ZeroActions, &cfg, &scen, |_| {}).unwrap();
+    let (stats, trace) = run_episodes_traced(&mut ZeroActions, &cfg, &scen, |_| {}, 0).unwrap();
+    assert_eq!(stats, plain);
+    // Every policy step up to the end (or the fall) is recorded, at increasing times.
+    let steps = (cfg.seconds / cfg.env.policy_dt()).round() as usize;
+    match trace.fell_at_s {
+        None => assert_eq!(trace.len(), steps),
+        Some(t) => assert!(trace.len() < steps && *trace.time_s.last().unwrap() < t),
+    }
+    assert!(trace.time_s.windows(2).all(|w| w[1] > w[0]));
+    // The per-step arm error after the settling time averages to the episode's E_upper.
+    let measured: Vec<f64> = trace
+        .time_s
+        .iter()
+        .zip(&trace.e_upper_rad)
+        .filter(|(t, _)| **t > cfg.settle_s)
+        .map(|(_, e)| *e)
+        .collect();
+    assert_eq!(measured.len(), stats[0].measured_steps);
+    let mean = measured.iter().sum::<f64>() / measured.len() as f64;
+    assert!(
+        (mean - stats[0].e_upper).abs() < 1e-12,
+        "{mean} vs {}",
+        stats[0].e_upper
+    );
+    // The hand forces are the scenario's (30 N and 20 N), from the first step on; no spring in this case.
+    for k in 0..trace.len() {
+        assert!(
+            (trace.left_hand_force_n[k] - 30.0).abs() < 1e-3,
+            "{}",
+            trace.left_hand_force_n[k]
+        );
+        assert!((trace.right_hand_force_n[k] - 20.0).abs() < 1e-3);
+        assert_eq!(trace.spring_force_n[k], 0.0);
+    }
+    assert!(trace.pelvis_height_m[0] > 0.5 && trace.pelvis_height_m[0] < 1.0);
+    assert!(matches!(
+        run_episodes_traced(&mut ZeroActions, &cfg, &scen, |_| {}, 2),
+        Err(HafoError::BadEnvIndex { index: 2, .. })
+    ));
+    // The protocols' traced versions give the protocols' results; the suspension's spring pulls.
+    let loads = hand_loads(&mut ZeroActions, &cfg, &[30.0], HandForceDirection::Down).unwrap();
+    let traced =
+        hand_loads_traced(&mut ZeroActions, &cfg, &[30.0], HandForceDirection::Down, 1).unwrap();
+    // (Compared as text: the fall-time statistics of a case without falls are NaN.)
+    assert_eq!(
+        format!("{:?}", (traced[0].0, &traced[0].1)),
+        format!("{:?}", (loads[0].0, &loads[0].1))
+    );
+    assert_eq!(traced[0].2.env, 1);
+    assert!(traced[0]
+        .2
+        .left_hand_force_n
+        .iter()
+        .all(|f| (f - 30.0).abs() < 1e-3));
+    // A lift over 0.5 s from the start (to the protocol's height): the spring pulls within the short episode.
+    let mut lifted = cfg.clone();
+    let sus = &mut lifted.env.forces.suspension;
+    sus.hold_before_s = (0.0, 0.0);
+    sus.lift_s = (0.5, 0.5);
+    let (s, strace) = suspension_traced(&mut ZeroActions, &lifted, 0).unwrap();
+    assert_eq!(
+        format!("{s:?}"),
+        format!("{:?}", suspension(&mut ZeroActions, &lifted).unwrap())
+    );
+    assert!(
+        strace.spring_force_n.iter().any(|f| *f > 1.0),
+        "{:?}",
+        strace.spring_force_n
+    );
+}
+
+#[test]
+fn table2_lifts_every_episode_off_the_ground() {
+    // The training range of lift heights suspends few episodes; the protocol draws its own (its other
+    // durations stay): here a lift over 0.5 s from the start, then a long hold.
+    let mut cfg = short_eval();
+    cfg.seconds = 2.5;
+    let sus = &mut cfg.env.forces.suspension;
+    sus.hold_before_s = (0.0, 0.0);
+    sus.height_m = (0.0, 0.1);
+    sus.lift_s = (0.5, 0.5);
+    sus.hold_s = (5.0, 5.0);
+    let mass = hafo::robots::g1_29dof().model.total_mass();
+    let weight = mass * 9.81;
+    let (lo, hi) = hafo::eval::suspension_lift_m(mass, 200.0).unwrap();
+    assert!((lo - (weight / 200.0 + 0.2)).abs() < 1e-12 && (hi - lo - 0.3).abs() < 1e-12);
+    for env in 0..cfg.num_envs {
+        let (_, t) = suspension_traced(&mut ZeroActions, &cfg, env).unwrap();
+        assert!(
+            t.fell_at_s.is_none(),
+            "environment {env} fell at {:?}",
+            t.fell_at_s
+        );
+        let z0 = t.pelvis_height_m[0];
+        let top = t.pelvis_height_m.iter().copied().fold(f64::MIN, f64::max);
+        assert!(
+            top > z0 + 0.1,
+            "environment {env}: pelvis {z0:.3} → at most {top:.3} m"
+        );
+        let pull = t.spring_force_n.iter().copied().fold(0.0, f64::max);
+        assert!(
+            pull > weight,
+            "environment {env}: spring at most {pull:.0} N, weight {weight:.0} N"
+        );
     }
 }
 
