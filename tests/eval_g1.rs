@@ -256,11 +256,17 @@ fn traces_record_one_episode_without_changing_the_results() {
         format!("{:?}", (loads[0].0, &loads[0].1))
     );
     assert_eq!(traced[0].2.env, 1);
-    assert!(traced[0]
-        .2
-        .left_hand_force_n
-        .iter()
-        .all(|f| (f - 30.0).abs() < 1e-3));
+    // The protocol's loads rise linearly over `hand_ramp_s` (within one policy step of the recorded time).
+    let (tr, ramp, dt) = (&traced[0].2, cfg.hand_ramp_s, cfg.env.policy_dt());
+    assert!(ramp > 0.0);
+    for (t, f) in tr.time_s.iter().zip(&tr.left_hand_force_n) {
+        let expected = 30.0 * (t / ramp).min(1.0);
+        assert!(
+            (f - expected).abs() <= 30.0 * dt / ramp + 1e-3,
+            "{f} N at {t} s, expected ≈ {expected}"
+        );
+    }
+    assert!(tr.left_hand_force_n.windows(2).all(|w| w[1] >= w[0] - 1e-9));
     // A lift over 0.5 s from the start (to the protocol's height): the spring pulls within the short episode.
     let mut lifted = cfg.clone();
     let sus = &mut lifted.env.forces.suspension;

@@ -113,5 +113,4 @@ impl Agent {
         self.policy
             .critic_forward(critic_obs, n, &mut s.values[t * n..(t + 1) * n])
     }
-
 }

@@ -268,4 +268,3 @@ impl SimModel {
         &self.model.bodies()[j].name
     }
 }
-
