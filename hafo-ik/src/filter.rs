@@ -34,6 +34,11 @@ impl PoseSmoother {
         self.state = None;
     }
 
+    /// Starts (or restarts) from `pose`: the next sample is blended with it.
+    pub fn set_state(&mut self, pose: Isometry3<f64>) {
+        self.state = Some(pose);
+    }
+
     /// Feeds one sample taken `dt` seconds after the previous one; returns the filtered pose.
     pub fn update(&mut self, input: &Isometry3<f64>, dt: f64) -> Isometry3<f64> {
         let out = match &self.state {

@@ -2,9 +2,11 @@
 //!
 //! Per tick: (1) reject non-finite input (hold the last target); (2) calibrate the operator pose into
 //! a hand target relative to the robot's torso ([`Calibration`]); (3) rate-limit the target's linear
-//! and angular speed, then smooth it ([`PoseRateLimiter`], [`PoseSmoother`]); (4) run one IK tick with
-//! the velocity limits scaled to the tick length. The joint targets move at most `v_max · dt` per
-//! tick and stay inside the position limits, so they are continuous in time whatever the input does.
+//! and angular speed, then smooth it ([`PoseRateLimiter`], [`PoseSmoother`]; both start from the
+//! robot's hand poses at the start configuration, so the first sample is filtered too); (4) run one
+//! IK tick with the velocity limits scaled to the tick length. The joint targets move at most
+//! `v_max · dt` per tick and stay inside the position limits, so they are continuous in time whatever
+//! the input does.
 //!
 //! Each hand gets a [`HandStatus`]: `Tracking` when within tolerance, `Converging` while the arm
 //! still moves toward the target and its error falls, `Unreachable` when the arm is stationary or its
@@ -218,15 +220,23 @@ impl Teleop {
                 }
             }
         }
+        // The filters start from the hands' poses, so the first sample is rate-limited and smoothed
+        // like every later one (it is not a step the IK has to close in one tick).
+        let mut smoothers = [
+            PoseSmoother::new(config.smoothing_time_constant)?,
+            PoseSmoother::new(config.smoothing_time_constant)?,
+        ];
+        let mut limiters = [
+            PoseRateLimiter::new(config.max_hand_speed, config.max_hand_angular_speed)?,
+            PoseRateLimiter::new(config.max_hand_speed, config.max_hand_angular_speed)?,
+        ];
+        for k in 0..2 {
+            smoothers[k].set_state(reference_poses[k]);
+            limiters[k].set_state(reference_poses[k]);
+        }
         Ok(Self {
-            smoothers: [
-                PoseSmoother::new(config.smoothing_time_constant)?,
-                PoseSmoother::new(config.smoothing_time_constant)?,
-            ],
-            limiters: [
-                PoseRateLimiter::new(config.max_hand_speed, config.max_hand_angular_speed)?,
-                PoseRateLimiter::new(config.max_hand_speed, config.max_hand_angular_speed)?,
-            ],
+            smoothers,
+            limiters,
             ik,
             config,
             calibration,

@@ -59,6 +59,37 @@ fn figure_eight_is_tracked_continuously() {
 }
 
 #[test]
+fn the_first_sample_is_rate_limited_and_smoothed_from_the_hands_poses() {
+    let (mut t, _) = teleop();
+    let dt = 0.02;
+    let reference = t.robot_reference_poses();
+    let config = t.config().clone();
+    // Both hands asked 0.5 m forward at once: the first target moves at most the rate limit's
+    // distance, and the smoothing then takes a fraction of that.
+    let far = |p: &Isometry3<f64>| {
+        Isometry3::from_parts(
+            Translation3::from(p.translation.vector + nalgebra::Vector3::new(0.5, 0.0, 0.0)),
+            p.rotation,
+        )
+    };
+    let sample = HandPoseSample {
+        time: 0.0,
+        left: far(&reference[0]),
+        right: far(&reference[1]),
+    };
+    let out = t.step(&sample, dt).unwrap();
+    let blend = 1.0 - (-dt / config.smoothing_time_constant).exp();
+    for (k, (target, start)) in out.targets.iter().zip(&reference).enumerate() {
+        let moved = (target.translation.vector - start.translation.vector).norm();
+        let expected = blend * config.max_hand_speed * dt;
+        assert!(
+            (moved - expected).abs() < 1e-9,
+            "hand {k}: {moved} m, expected {expected} m"
+        );
+    }
+}
+
+#[test]
 fn bad_input_is_held_and_unreachable_targets_are_reported_without_jumps() {
     let (mut t, velocity) = teleop();
     let dt = 0.02;
