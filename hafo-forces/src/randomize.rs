@@ -162,6 +162,9 @@ pub struct Activation {
     elapsed: f64,
 }
 
+/// Most activation cycles one [`Activation::step`] draws.
+pub const MAX_CYCLES_PER_STEP: usize = 1024;
+
 impl Activation {
     /// Validates and draws the first cycle.
     pub fn new(config: ActivationConfig, seed: u64) -> Result<Self, ForceError> {
@@ -215,11 +218,21 @@ impl Activation {
     }
 
     /// Advances by `dt` (drawing new cycles as they end) and returns the gain for the new time.
+    ///
+    /// A step that spans more than [`MAX_CYCLES_PER_STEP`] cycles (a period of microseconds, or a huge `dt`)
+    /// draws that many and spends the rest of the step in the last one (`elapsed mod period`): drawing every
+    /// cycle could take forever (with a period of 1e-310 s, `0.02 − period == 0.02`).
     pub fn step(&mut self, dt: f64) -> Result<f64, ForceError> {
         self.elapsed += time_step(dt)?;
+        let mut draws = 0;
         while self.elapsed >= self.cycle.period {
+            if draws == MAX_CYCLES_PER_STEP {
+                self.elapsed %= self.cycle.period;
+                break;
+            }
             self.elapsed -= self.cycle.period;
             self.cycle = Self::draw(&self.config, &mut self.rng);
+            draws += 1;
         }
         Ok(self.gain())
     }
@@ -228,6 +241,27 @@ impl Activation {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn activation_steps_end_with_tiny_periods_and_huge_steps() {
+        for (period, dt) in [
+            (1e-310, 0.02),
+            (f64::MIN_POSITIVE, 0.02),
+            (1e-6, 1.0),
+            (1.0, 1e300),
+        ] {
+            let cfg = ActivationConfig {
+                period_s: (period, period),
+                ..ActivationConfig::default()
+            };
+            let mut a = Activation::new(cfg, 3).unwrap();
+            for _ in 0..10 {
+                let gain = a.step(dt).unwrap();
+                assert!(gain == 0.0 || gain == 1.0, "gain {gain}");
+                assert!(a.elapsed >= 0.0 && a.elapsed < a.cycle.period.max(f64::MIN_POSITIVE));
+            }
+        }
+    }
 
     #[test]
     fn point_sampler_respects_weights_and_boxes() {
