@@ -247,6 +247,10 @@ impl FrameTask {
     }
 }
 
+/// Most random candidates one restart may score ([`IkSettings::restart_candidates`]; each is a forward
+/// kinematics pass, so a larger number would stall [`IkSolver::solve`] rather than fail).
+pub const MAX_RESTART_CANDIDATES: usize = 10_000;
+
 /// Tuning of the IK (all have defaults; see [`IkSettings::default`]).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct IkSettings {
@@ -335,6 +339,13 @@ impl IkSettings {
         check_positive("orientation tolerance", self.orientation_tolerance)?;
         check_non_negative("stationary step", self.stationary_step)?;
         check_positive("restart length", self.restart_length)?;
+        if self.restart_candidates > MAX_RESTART_CANDIDATES {
+            return Err(IkError::BadNumber {
+                what: "restart candidates",
+                extra: " and at most MAX_RESTART_CANDIDATES (10000)",
+                value: self.restart_candidates as f64,
+            });
+        }
         if self.stall_progress.is_nan() || self.stall_progress < 0.0 || self.stall_progress >= 1.0 {
             return Err(IkError::BadNumber {
                 what: "stall progress",
@@ -1235,4 +1246,29 @@ fn task_error(task: &FrameTask, current: &SE3) -> ([f64; 6], [f64; 6]) {
         }
     }
     (error, weight)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn settings_refuse_too_many_restart_candidates() {
+        let most = IkSettings {
+            restart_candidates: MAX_RESTART_CANDIDATES,
+            ..IkSettings::default()
+        };
+        assert!(most.validate().is_ok());
+        let more = IkSettings {
+            restart_candidates: MAX_RESTART_CANDIDATES + 1,
+            ..IkSettings::default()
+        };
+        assert!(matches!(
+            more.validate(),
+            Err(IkError::BadNumber {
+                what: "restart candidates",
+                ..
+            })
+        ));
+    }
 }
