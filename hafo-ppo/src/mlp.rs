@@ -123,6 +123,11 @@ pub struct Mlp<T: Scalar> {
     par: Par,
 }
 
+/// Most parameters one network may have (2^28: 1 GiB of f32 weights, and as much again for the gradients and
+/// each AdamW moment); a larger network is refused with [`PpoError::InvalidConfig`] rather than aborting on a
+/// failed allocation. The paper's networks have about 0.3 M.
+pub const MAX_PARAMETERS: usize = 1 << 28;
+
 /// Default rows per block of the blocked passes: a 512-wide block is 1 MiB in f32, so the block's
 /// input and output stay in a 2 MiB L2 cache.
 pub const DEFAULT_BLOCK_ROWS: usize = 512;
@@ -143,10 +148,32 @@ impl<T: Scalar> Mlp<T> {
             });
         }
         let mut offsets = Vec::with_capacity(sizes.len() - 1);
-        let mut n = 0;
+        let mut n = 0usize;
         for w in sizes.windows(2) {
             offsets.push(n);
-            n += w[0] * w[1] + w[1];
+            n = w[0]
+                .checked_mul(w[1])
+                .and_then(|p| p.checked_add(w[1]))
+                .and_then(|p| p.checked_add(n))
+                .filter(|&total| total <= MAX_PARAMETERS)
+                .ok_or_else(|| PpoError::InvalidConfig {
+                    field: "mlp sizes",
+                    value: format!("{sizes:?}"),
+                    reason: "more than MAX_PARAMETERS (2^28) parameters",
+                })?;
+        }
+        if let Init::Orthogonal {
+            hidden_gain,
+            output_gain,
+        } = init
+        {
+            if !(hidden_gain.is_finite() && output_gain.is_finite()) {
+                return Err(PpoError::InvalidConfig {
+                    field: "orthogonal init gains",
+                    value: format!("{hidden_gain}, {output_gain}"),
+                    reason: "must be finite",
+                });
+            }
         }
         let mut mlp = Self {
             sizes: sizes.to_vec(),

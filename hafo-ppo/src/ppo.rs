@@ -177,6 +177,15 @@ pub enum Parallelism {
     Matmul,
 }
 
+/// Largest rollout the trainer allocates, in stored values (observations, actions, means and per-sample
+/// scalars of every agent; 2^31 f32 values are 8 GiB): larger ones are refused with
+/// [`PpoError::InvalidConfig`] instead of aborting on a failed allocation.
+pub const MAX_ROLLOUT_ELEMENTS: usize = 1 << 31;
+
+/// Most worker threads [`TrainConfig::threads`] may ask for (more is a typo, and building the pool would spawn
+/// them all before failing).
+pub const MAX_THREADS: usize = 1024;
+
 /// Complete trainer configuration: PPO, one network config per agent, threading.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -583,7 +592,33 @@ impl MultiAgentPpo {
         config.ppo.validate()?;
         check_len("policies", spec.agents.len(), policies.len())?;
         let (n, t) = (spec.num_envs, config.ppo.num_steps_per_env);
-        let batch = n * t;
+        // The rollout storage: observations of every group and, per agent, actions and means plus six scalars
+        // per sample. Sizes that overflow or exceed MAX_ROLLOUT_ELEMENTS are refused before anything is
+        // allocated (they would abort the process, not fail).
+        let per_sample = spec.obs_groups.iter().map(|g| g.dim).sum::<usize>()
+            + spec
+                .agents
+                .iter()
+                .map(|a| 2 * a.action_dim + 6)
+                .sum::<usize>();
+        let batch = n
+            .checked_mul(t)
+            .filter(|b| {
+                b.checked_mul(per_sample)
+                    .is_some_and(|e| e <= MAX_ROLLOUT_ELEMENTS)
+            })
+            .ok_or_else(|| PpoError::InvalidConfig {
+                field: "num_steps_per_env",
+                value: format!("{t} (with {n} environments)"),
+                reason: "the rollout would exceed MAX_ROLLOUT_ELEMENTS (2^31 values)",
+            })?;
+        if config.threads > MAX_THREADS {
+            return Err(PpoError::InvalidConfig {
+                field: "threads",
+                value: config.threads.to_string(),
+                reason: "more than MAX_THREADS (1024) worker threads",
+            });
+        }
         if batch < config.ppo.num_mini_batches {
             return Err(PpoError::InvalidConfig {
                 field: "num_mini_batches",

@@ -629,8 +629,19 @@ pub fn evaluate_export(
                 .tensors
                 .get(wname)
                 .ok_or_else(|| PpoError::MissingTensor(wname.into()))?;
-            let (n_out, n_in) = (t.shape[0], t.shape[1]);
-            let w = weights.f32(wname, n_out * n_in)?;
+            let [n_out, n_in] = t.shape[..] else {
+                return Err(bad(format!(
+                    "{wname}: shape {:?} is not [out, in]",
+                    t.shape
+                )));
+            };
+            if n_in != x.len() {
+                return Err(bad(format!(
+                    "{wname}: {n_in} inputs, the layer before gives {}",
+                    x.len()
+                )));
+            }
+            let w = weights.f32(wname, n_out.saturating_mul(n_in))?;
             let b = weights.f32(layer["bias"].as_str().unwrap_or_default(), n_out)?;
             let mut y: Vec<f32> = (0..n_out)
                 .map(|o| b[o] + (0..n_in).map(|i| w[o * n_in + i] * x[i]).sum::<f32>())
@@ -654,7 +665,16 @@ pub fn evaluate_export(
             x = y;
         }
         let start = agent["action_start"].as_u64().unwrap_or(0) as usize;
-        out[start..start + x.len()].copy_from_slice(&x);
+        let slot = start
+            .checked_add(x.len())
+            .and_then(|end| out.get_mut(start..end))
+            .ok_or_else(|| {
+                bad(format!(
+                    "agent actions {start}..{} beyond num_actions {num_actions}",
+                    start.saturating_add(x.len())
+                ))
+            })?;
+        slot.copy_from_slice(&x);
     }
     Ok(out)
 }

@@ -255,14 +255,17 @@ pub fn from_safetensors_bytes(bytes: &[u8], path: &str) -> Result<TensorMap, Ppo
                 body.len()
             ))
         })?;
-        let elems: usize = shape.iter().product();
+        let elems = shape
+            .iter()
+            .try_fold(1usize, |acc, &d| acc.checked_mul(d))
+            .ok_or_else(|| bad(format!("{name}: shape {shape:?} overflows")))?;
         let width = match dtype {
             "F32" => 4,
             "F64" | "I64" => 8,
             "U8" => 1,
             other => return Err(bad(format!("{name}: unsupported dtype {other}"))),
         };
-        if raw.len() != elems * width {
+        if Some(raw.len()) != elems.checked_mul(width) {
             return Err(bad(format!(
                 "{name}: {} bytes for shape {shape:?} of {dtype}",
                 raw.len()
