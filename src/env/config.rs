@@ -107,6 +107,20 @@ impl Default for SolverBudget {
     }
 }
 
+/// Most environments one [`HafoG1Env`](super::HafoG1Env) builds (IsaacGym set-ups use 4096; a larger number is a
+/// typo, and would exhaust memory while building the models instead of failing).
+pub const MAX_ENVS: usize = 1 << 16;
+
+/// Most worker threads [`HafoEnvConfig::threads`] may ask for.
+pub const MAX_THREADS: usize = 1024;
+
+/// Most sinusoids per joint of the built-in arm reference ([`ReferenceConfig::sinusoids`]).
+pub const MAX_SINUSOIDS: usize = 64;
+
+/// Most contact-solver sweeps per physics step [`SolverBudget::max_sweeps`] may ask for (the library default is
+/// 200; a budget that never converges would otherwise stall every step).
+pub const MAX_SOLVER_SWEEPS: usize = 10_000;
+
 /// Tension (N) above which the pelvis spring counts as "on", for the reward gates of Table B.2 and the
 /// `spring_on_fraction` metric. The paper's `I(‖F_spring‖ > 0)` taken literally switches the gates on the damper's
 /// noise while the anchor sits at the pelvis; 5 N (1.5 % of the G1's weight) is our threshold.
@@ -520,6 +534,27 @@ impl HafoEnvConfig {
                 "need at least one environment",
             ));
         }
+        if self.num_envs > MAX_ENVS {
+            return Err(bad(
+                "num_envs",
+                self.num_envs,
+                "more than MAX_ENVS (65536) environments",
+            ));
+        }
+        if self.threads > MAX_THREADS {
+            return Err(bad(
+                "threads",
+                self.threads,
+                "more than MAX_THREADS (1024) worker threads",
+            ));
+        }
+        if self.reference.sinusoids > MAX_SINUSOIDS {
+            return Err(bad(
+                "reference.sinusoids",
+                self.reference.sinusoids,
+                "more than MAX_SINUSOIDS (64) per joint",
+            ));
+        }
         check_pos("sim_dt", self.sim_dt)?;
         if self.decimation == 0 {
             return Err(bad("decimation", self.decimation, "must be >= 1"));
@@ -533,8 +568,12 @@ impl HafoEnvConfig {
         check_nonneg("imitation.ramp_s", self.imitation.ramp_s)?;
         hafo_forces::ForceCurriculum::new(self.imitation.curriculum, 0)?;
         self.penalty_curriculum.validate()?;
-        if self.solver.max_sweeps == 0 {
-            return Err(bad("solver.max_sweeps", 0, "must be >= 1"));
+        if !(1..=MAX_SOLVER_SWEEPS).contains(&self.solver.max_sweeps) {
+            return Err(bad(
+                "solver.max_sweeps",
+                self.solver.max_sweeps,
+                "must be in 1..=MAX_SOLVER_SWEEPS (10000)",
+            ));
         }
         check_pos("solver.tol", self.solver.tol)?;
         check_prob("imitation.initial_alpha", self.imitation.initial_alpha)?;
