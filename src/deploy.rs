@@ -100,7 +100,7 @@ pub fn write_onnx_case(
     });
     let path = out_dir.join("onnx_case.json");
     let text = serde_json::to_string(&case).map_err(|e| policy_err(&path, e))?;
-    std::fs::write(&path, text).map_err(|e| policy_err(&path, e))?;
+    hafo_ppo::tensors::write_atomic(&path, text.as_bytes()).map_err(|e| policy_err(&path, e))?;
     Ok(written)
 }
 
@@ -234,13 +234,13 @@ impl DeploySpec {
         })
     }
 
-    /// Writes the spec as pretty JSON to `path`.
+    /// Writes the spec as pretty JSON to `path`, atomically (a reader sees the old file or the whole new one).
     ///
     /// # Errors
     /// [`HafoError::Policy`] when the file cannot be written.
     pub fn write(&self, path: &Path) -> Result<(), HafoError> {
         let text = serde_json::to_string_pretty(self).map_err(|e| policy_err(path, e))?;
-        std::fs::write(path, text).map_err(|e| policy_err(path, e))
+        hafo_ppo::tensors::write_atomic(path, text.as_bytes()).map_err(|e| policy_err(path, e))
     }
 }
 

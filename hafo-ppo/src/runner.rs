@@ -113,6 +113,8 @@ pub struct Runner<E: VecEnv> {
     actions: Vec<f32>,
     tracker: EpisodeTracker,
     csv: Option<std::fs::File>,
+    /// A checkpoint was loaded: the log may hold rows this run is about to write again.
+    resumed: bool,
 }
 
 fn env_err<E: std::error::Error + Send + Sync + 'static>(e: E) -> PpoError {
@@ -149,6 +151,7 @@ impl<E: VecEnv> Runner<E> {
                 window_lengths: VecDeque::new(),
             },
             csv: None,
+            resumed: false,
         })
     }
 
@@ -357,14 +360,29 @@ impl<E: VecEnv> Runner<E> {
         if self.csv.is_none() {
             let path = dir.join("metrics.csv");
             std::fs::create_dir_all(&dir).map_err(|e| PpoError::io(&dir, e))?;
-            let fresh = !path.exists();
+            let mut fresh = !path.exists();
+            if !fresh && self.resumed {
+                self.trim_csv(&path, m.iteration)?;
+            } else if !fresh {
+                // A new run in a folder with another run's log: keep that log beside the new one.
+                let old = dir.join("metrics.previous.csv");
+                std::fs::rename(&path, &old).map_err(|e| PpoError::io(&old, e))?;
+                eprintln!(
+                    "{}: a new run starts here; the previous log is now {}",
+                    path.display(),
+                    old.display()
+                );
+                fresh = true;
+            }
             let mut f = std::fs::OpenOptions::new()
                 .create(true)
                 .append(true)
                 .open(&path)
                 .map_err(|e| PpoError::io(&path, e))?;
             if fresh {
-                writeln!(f, "{}", self.csv_header()).map_err(|e| PpoError::io(&path, e))?;
+                let header = format!("{}\n", self.csv_header());
+                f.write_all(header.as_bytes())
+                    .map_err(|e| PpoError::io(&path, e))?;
             }
             self.csv = Some(f);
         }
@@ -401,8 +419,60 @@ impl<E: VecEnv> Runner<E> {
                 .map(|v| v.to_string()),
         );
         if let Some(f) = &mut self.csv {
-            writeln!(f, "{}", row.join(","))
+            // One write per row, so that a process killed between rows leaves whole lines.
+            let mut line = row.join(",");
+            line.push('\n');
+            f.write_all(line.as_bytes())
                 .map_err(|e| PpoError::io(dir.join("metrics.csv"), e))?;
+        }
+        Ok(())
+    }
+
+    /// Before a resumed run appends to an existing `metrics.csv`: keeps the header and the complete rows of the
+    /// iterations before `first` (the rows a resumed run would otherwise write twice: those logged after the
+    /// checkpoint it resumed from, by a run that was stopped or killed), drops the rest (and a line cut short by
+    /// a kill), and rewrites the file atomically. A file whose header is not this run's is refused.
+    fn trim_csv(&self, path: &Path, first: usize) -> Result<(), PpoError> {
+        let text = std::fs::read_to_string(path).map_err(|e| PpoError::io(path, e))?;
+        let header = self.csv_header();
+        let columns = header.split(',').count();
+        let mut lines = text.split_inclusive('\n');
+        match lines.next() {
+            // Empty, or the header cut short: start it again.
+            None => return write_atomic(path, format!("{header}\n").as_bytes()),
+            Some(h) if !h.ends_with('\n') && header.starts_with(h) => {
+                return write_atomic(path, format!("{header}\n").as_bytes())
+            }
+            Some(h) if h.trim_end_matches('\n') == header => {}
+            Some(_) => {
+                return Err(PpoError::Format {
+                    path: path.display().to_string(),
+                    reason: "its header is not this run's columns (another run's log?)".into(),
+                })
+            }
+        }
+        let mut kept = format!("{header}\n");
+        let mut dropped = 0usize;
+        for line in lines {
+            let complete = line.ends_with('\n') && line.split(',').count() == columns;
+            let before = line
+                .split(',')
+                .next()
+                .and_then(|i| i.parse::<usize>().ok())
+                .is_some_and(|i| i < first);
+            if complete && before {
+                kept.push_str(line);
+            } else {
+                dropped += 1;
+            }
+        }
+        if dropped > 0 {
+            eprintln!(
+                "{}: dropped {dropped} row(s) from iteration {first} on (logged after the checkpoint this run \
+                 continues from, or cut short)",
+                path.display()
+            );
+            write_atomic(path, kept.as_bytes())?;
         }
         Ok(())
     }
@@ -478,6 +548,7 @@ impl<E: VecEnv> Runner<E> {
         self.rng = Rng::from_state(&rng).ok_or_else(|| bad("rng state malformed".into()))?;
         self.tracker = serde_json::from_str(map.meta("episodes")?)
             .map_err(|e| bad(format!("episodes: {e}")))?;
+        self.resumed = true;
         match map.tensors.get("runner.env_state") {
             Some(_) => self
                 .env

@@ -205,3 +205,56 @@ fn export_is_readable_and_matches_inference() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The log of a resumed run: the rows logged after the checkpoint (by a run that was then killed) and a line cut
+/// short are dropped before the resumed run writes those iterations again; a new run in the same folder keeps the
+/// old log as `metrics.previous.csv`.
+#[test]
+fn metrics_log_survives_a_resume_after_a_kill() {
+    let dir = std::env::temp_dir().join(format!("hafo_ppo_metrics_log_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let logged = |seed| RunnerConfig {
+        log_dir: Some(dir.clone()),
+        save_interval: 2,
+        ..quiet(seed)
+    };
+    let mut first = Runner::new(env(true, 8), train_config(2, 1), logged(3)).unwrap();
+    first.learn(5).unwrap();
+    drop(first);
+    let csv = dir.join("metrics.csv");
+    let complete = std::fs::read_to_string(&csv).unwrap();
+    assert_eq!(complete.lines().count(), 6);
+    // As a kill would leave it: rows 0..5 and half a row; the newest complete checkpoint is of iteration 2.
+    std::fs::write(&csv, format!("{complete}5,0.25,")).unwrap();
+    let mut resumed = Runner::new(env(true, 8), train_config(2, 1), logged(3)).unwrap();
+    resumed
+        .load_checkpoint(&dir.join("checkpoint_2.safetensors"))
+        .unwrap();
+    resumed.learn(3).unwrap();
+    let after = std::fs::read_to_string(&csv).unwrap();
+    let iterations: Vec<&str> = after
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap())
+        .collect();
+    assert_eq!(iterations, ["0", "1", "2", "3", "4"]);
+    // Without the timing columns, the replayed rows are the first run's.
+    let untimed = |text: &str| -> Vec<String> {
+        text.lines()
+            .map(|l| {
+                let c: Vec<&str> = l.split(',').collect();
+                c[..c.len() - 3].join(",")
+            })
+            .collect()
+    };
+    assert_eq!(untimed(&after), untimed(&complete));
+    // A new run (not resumed) in the same folder.
+    let mut fresh = Runner::new(env(true, 8), train_config(2, 1), logged(3)).unwrap();
+    fresh.learn(1).unwrap();
+    assert_eq!(
+        std::fs::read_to_string(dir.join("metrics.previous.csv")).unwrap(),
+        after
+    );
+    assert_eq!(std::fs::read_to_string(&csv).unwrap().lines().count(), 2);
+    let _ = std::fs::remove_dir_all(&dir);
+}
