@@ -58,6 +58,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod config;
+pub mod monitor;
 pub mod reference;
 pub mod robot;
 pub mod scenario;
@@ -75,6 +76,7 @@ pub use config::{
     ObsScales, RandomizationConfig, ReferenceConfig, ResetConfig, SolverBudget, TerminationConfig,
     SPRING_ON_THRESHOLD_N,
 };
+pub use monitor::ContactExtremes;
 pub use robot::{RobotLayout, NUM_JOINTS, NUM_LOWER, NUM_UPPER};
 pub use scenario::{Scenario, Thrust};
 

@@ -7,6 +7,7 @@ use hafo::ppo::{Runner, RunnerConfig, StepBuffers, VecEnv};
 use hafo::presets::Preset;
 
 /// A quiet configuration: no randomisation, no forces, no reset noise, α = 1 from the start.
+#[allow(dead_code)]
 pub fn quiet(n: usize) -> HafoEnvConfig {
     let mut c = HafoEnvConfig {
         num_envs: n,
@@ -24,6 +25,7 @@ pub fn quiet(n: usize) -> HafoEnvConfig {
 }
 
 /// An environment built from `cfg` and reset, with its step buffers.
+#[allow(dead_code)]
 pub fn started(cfg: HafoEnvConfig) -> (HafoG1Env, StepBuffers) {
     let mut env = HafoG1Env::new(cfg).unwrap();
     let mut out = StepBuffers::new(env.spec());
@@ -53,4 +55,63 @@ pub fn tiny_trained_policy(dir: &Path) -> HafoEnvConfig {
     let mut runner = Runner::new(env, cfg.train, runner_cfg).unwrap();
     runner.learn(1).unwrap();
     env_cfg
+}
+
+/// The binary of example `name` (of this package or another workspace member): `cargo build --example name`
+/// is run once per process with the profile the test binary was built with (a no-op when `cargo test` already
+/// built it), so the binary is never stale; then it is read from `target/<profile>/examples/`.
+/// (Not every test file that includes this module uses it.)
+#[allow(dead_code)]
+pub fn example_binary(name: &str) -> std::path::PathBuf {
+    use std::path::PathBuf;
+    use std::sync::Mutex;
+    static BUILT: Mutex<Vec<String>> = Mutex::new(Vec::new());
+    // target/<profile>/deps/<test binary>
+    let exe = std::env::current_exe().expect("the test binary's path");
+    let profile_dir = exe
+        .parent()
+        .and_then(|deps| deps.parent())
+        .expect("target/<profile>/deps")
+        .to_path_buf();
+    let bin = profile_dir
+        .join("examples")
+        .join(format!("{name}{}", std::env::consts::EXE_SUFFIX));
+    let mut built = BUILT.lock().unwrap_or_else(|e| e.into_inner());
+    if !built.iter().any(|b| b == name) {
+        // The test profile writes into target/debug as dev does: build with the profile this binary came from.
+        let profile = match profile_dir.file_name().and_then(|f| f.to_str()) {
+            Some("debug") => "test".to_owned(),
+            Some(other) => other.to_owned(),
+            None => "test".to_owned(),
+        };
+        let cargo = std::env::var_os("CARGO").unwrap_or_else(|| env!("CARGO").into());
+        let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+        let status = std::process::Command::new(cargo)
+            .current_dir(&root)
+            .args([
+                "build",
+                "--quiet",
+                "--workspace",
+                "--example",
+                name,
+                "--profile",
+                &profile,
+            ])
+            .status()
+            .expect("cargo runs");
+        assert!(status.success(), "cargo build --example {name} failed");
+        built.push(name.to_owned());
+    }
+    assert!(bin.is_file(), "{} not found", bin.display());
+    bin
+}
+
+/// How many times more cases the mutation, kill and soak tests run: 10 when the environment variable
+/// `HAFO_LONG_TESTS` is set (to anything but `0` or nothing), 1 otherwise (CI).
+#[allow(dead_code)]
+pub fn long_factor() -> u32 {
+    match std::env::var("HAFO_LONG_TESTS") {
+        Ok(v) if !v.is_empty() && v != "0" => 10,
+        _ => 1,
+    }
 }
