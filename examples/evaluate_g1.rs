@@ -80,7 +80,7 @@ fn parse_args() -> Result<Args, String> {
                     .parse()
                     .map_err(|e| format!("--alpha {value}: {e}"))?
             }
-            "--threads" => a.threads = int(&value)?.max(1) as usize,
+            "--threads" => a.threads = int(&value)? as usize,
             "--motions" => a.motions = Some(PathBuf::from(value)),
             other => {
                 return Err(format!(
@@ -88,6 +88,22 @@ fn parse_args() -> Result<Args, String> {
                 ))
             }
         }
+    }
+    if a.envs == 0 || a.threads == 0 {
+        return Err("--envs and --threads must be at least 1".into());
+    }
+    if !(a.seconds.is_finite() && a.seconds > 0.0) {
+        return Err(format!("--seconds {}: need a finite number > 0", a.seconds));
+    }
+    let settle = EvalConfig::default().settle_s;
+    if a.seconds <= settle {
+        return Err(format!(
+            "--seconds {}: need more than the {settle} s the metrics skip while the robot settles",
+            a.seconds
+        ));
+    }
+    if !(0.0..=1.0).contains(&a.alpha) {
+        return Err(format!("--alpha {}: need a number in [0, 1]", a.alpha));
     }
     if !["hand-loads", "suspension", "thrust", "none", "all"].contains(&a.protocol.as_str()) {
         return Err(format!(
@@ -119,7 +135,17 @@ fn line(protocol: &str, case: &str, r: &CaseResult) {
     );
 }
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
+fn main() -> std::process::ExitCode {
+    match run() {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("evaluate_g1: {e}");
+            std::process::ExitCode::from(2)
+        }
+    }
+}
+
+fn run() -> Result<(), Box<dyn std::error::Error>> {
     let args = parse_args()?;
     if args.zero && args.policy.is_some() {
         return Err("--zero-actions and --policy exclude each other".into());

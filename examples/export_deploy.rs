@@ -11,7 +11,17 @@ use std::path::PathBuf;
 use hafo::deploy::{export_onnx, DeploySpec};
 use hafo::HafoEnvConfig;
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
+fn main() -> std::process::ExitCode {
+    match run() {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("export_deploy: {e}");
+            std::process::ExitCode::from(2)
+        }
+    }
+}
+
+fn run() -> Result<(), Box<dyn std::error::Error>> {
     let (mut policy, mut out) = (None, None);
     let argv: Vec<String> = std::env::args().skip(1).collect();
     let mut it = argv.iter();
@@ -29,13 +39,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let env: HafoEnvConfig = match std::fs::read_to_string(&env_file) {
         Ok(text) => serde_json::from_str(&text).map_err(|e| {
             format!(
-                "{}: not an environment configuration: {e}",
+                "--policy {}: {}: not an environment configuration: {e}",
+                policy.display(),
                 env_file.display()
             )
         })?,
         Err(e) => {
             return Err(format!(
-                "{}: {e} (train_g1 writes it beside policy.json)",
+                "--policy {}: {}: {e} (train_g1 writes it beside policy.json)",
+                policy.display(),
                 env_file.display()
             )
             .into())

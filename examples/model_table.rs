@@ -12,12 +12,17 @@
 use hafo_dynamics::{Axis, JointType};
 
 fn main() {
-    let robot = std::env::args().nth(1).unwrap_or_else(|| "g1".into());
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.len() > 1 {
+        eprintln!("model_table: one argument at most (usage: model_table [g1|h1_2]); got {args:?}");
+        std::process::exit(2);
+    }
+    let robot = args.first().cloned().unwrap_or_else(|| "g1".into());
     let model = match robot.as_str() {
         "g1" => hafo_robots::g1_29dof().model,
         "h1_2" => hafo_robots::h1_2().model,
         other => {
-            eprintln!("unknown robot '{other}' (g1 or h1_2)");
+            eprintln!("model_table: unknown robot '{other}' (usage: model_table [g1|h1_2])");
             std::process::exit(2);
         }
     };

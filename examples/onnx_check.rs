@@ -7,7 +7,17 @@
 
 use std::path::PathBuf;
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
+fn main() -> std::process::ExitCode {
+    match run() {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("onnx_check: {e}");
+            std::process::ExitCode::from(2)
+        }
+    }
+}
+
+fn run() -> Result<(), Box<dyn std::error::Error>> {
     let mut policy = PathBuf::from(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/policies/g1_hafo/policy.json"
@@ -29,6 +39,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 )
             }
         }
+    }
+    if !(1..=1_000_000).contains(&samples) {
+        return Err(format!("--samples {samples}: need 1 to 1000000").into());
     }
     let written = hafo::deploy::write_onnx_case(&policy, &out, samples, seed)?;
     println!(

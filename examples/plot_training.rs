@@ -42,7 +42,8 @@ fn parse_args() -> Result<Args, String> {
 
 /// The CSV as columns of numbers (NaN where a cell does not parse).
 fn read_columns(path: &PathBuf) -> Result<HashMap<String, Vec<f64>>, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let text =
+        std::fs::read_to_string(path).map_err(|e| format!("--metrics {}: {e}", path.display()))?;
     let mut lines = text.lines();
     let header: Vec<String> = lines
         .next()
@@ -72,7 +73,17 @@ fn read_columns(path: &PathBuf) -> Result<HashMap<String, Vec<f64>>, String> {
     Ok(cols)
 }
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
+fn main() -> std::process::ExitCode {
+    match run() {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("plot_training: {e}");
+            std::process::ExitCode::from(2)
+        }
+    }
+}
+
+fn run() -> Result<(), Box<dyn std::error::Error>> {
     let args = parse_args()?;
     let font = std::fs::read(&args.font).map_err(|e| {
         format!(
@@ -85,7 +96,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         FontStyle::Normal,
         Box::leak(font.into_boxed_slice()),
     )
-    .map_err(|_| "the font could not be read as TrueType")?;
+    .map_err(|_| format!("--font {}: not a TrueType font", args.font.display()))?;
     let cols = read_columns(&args.metrics)?;
     let get = |k: &str| cols.get(k).cloned().unwrap_or_default();
     // Wall-clock minutes: running sum of collection and learning time.

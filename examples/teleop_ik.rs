@@ -32,8 +32,24 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     while let Some(arg) = args.next() {
         match arg.as_str() {
-            "--dt" => dt_override = Some(args.next().ok_or("--dt needs a value")?.parse::<f64>()?),
+            "--dt" => {
+                let v = args.next().ok_or("--dt needs a value")?;
+                let dt = v
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|dt| dt.is_finite() && *dt > 0.0)
+                    .ok_or_else(|| format!("--dt {v}: need a finite number of seconds > 0"))?;
+                dt_override = Some(dt);
+            }
             "--quiet" => quiet = true,
+            flag if flag.starts_with('-') => {
+                return Err(
+                    format!("unknown flag {flag} (use [FILE] [--dt SECONDS] [--quiet])").into(),
+                )
+            }
+            other if file.is_some() => {
+                return Err(format!("{other}: only one pose stream FILE can be given").into())
+            }
             other => file = Some(other.to_string()),
         }
     }
@@ -57,11 +73,18 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
 
     // Operator stream: file or built-in figure-eight around the robot's default hand poses.
     let samples = match &file {
-        Some(path) => parse_stream(&std::fs::read_to_string(path)?)?,
+        Some(path) => {
+            let text = std::fs::read_to_string(path).map_err(|e| format!("{path}: {e}"))?;
+            parse_stream(&text).map_err(|e| format!("{path}: {e}"))?
+        }
         None => FigureEight::new(teleop.robot_reference_poses()).samples(1000, 0.02),
     };
     if samples.is_empty() {
-        return Err("the stream has no samples".into());
+        return Err(format!(
+            "{}: the stream has no samples",
+            file.as_deref().unwrap_or("figure-eight")
+        )
+        .into());
     }
 
     let names = teleop.joint_names().join(" ");

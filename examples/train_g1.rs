@@ -3,13 +3,16 @@
 //!
 //! `cargo run --release --example train_g1 [-- --preset cpu|paper --minutes M --iterations N --envs N --seed S
 //! --threads K --out DIR --resume CKPT --hidden 256,128,64 --epochs E --mini-batches B --steps T --lr LR
-//! --entropy C[,C_upper] --init-std S[,S_upper] --solver SWEEPS[,TOL] --eval-envs N --no-eval]`
+//! --entropy C[,C_upper] --init-std S[,S_upper] --solver SWEEPS[,TOL] --eval-envs N --no-eval --save-interval K]`
 //!
 //! Defaults: the `cpu` preset (docs/reproducing.md), 60 minutes of wall time, outputs in `runs/train_g1`
 //! (`metrics.csv`, checkpoints, `policy.safetensors` + `policy.json`, `policy.onnx` and one ONNX model per
 //! agent, `deploy.json` for deployment harnesses, `env_config.json`, `train_config.json`). The run stops at whichever of `--minutes` and `--iterations` comes first, or on
 //! Ctrl-C; in every case the final checkpoint and the export are written. A progress bar is shown when stdout is a
-//! terminal, plain lines otherwise. `--resume` continues a checkpoint bit for bit (same flags).
+//! terminal, plain lines otherwise. `--resume` continues a checkpoint bit for bit (same flags; `--iterations` counts
+//! the iterations still to run). A checkpoint is written every `--save-interval` iterations (default 50), each one
+//! atomically (temporary file, fsync, rename), so a run killed at any moment leaves only complete checkpoints
+//! (`tests/kill_resume.rs`).
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -43,11 +46,12 @@ struct Args {
     eval_envs: usize,
     eval: bool,
     motions: Option<PathBuf>,
+    save_interval: usize,
 }
 
 const FLAGS: &str =
     "--preset --minutes --iterations --envs --seed --threads --out --resume --hidden --epochs \
-                     --mini-batches --steps --lr --entropy --init-std --solver --eval-envs --no-eval --motions";
+                     --mini-batches --steps --lr --entropy --init-std --solver --eval-envs --no-eval --motions --save-interval";
 
 /// Parses `--flag value` pairs; unknown flags and bad values are errors.
 fn parse_args() -> Result<Args, String> {
@@ -71,6 +75,7 @@ fn parse_args() -> Result<Args, String> {
         eval_envs: 16,
         eval: true,
         motions: None,
+        save_interval: 50,
     };
     let argv: Vec<String> = std::env::args().skip(1).collect();
     let mut it = argv.iter();
@@ -101,7 +106,7 @@ fn parse_args() -> Result<Args, String> {
                 .ok_or_else(|| format!("{flag} {v}: need a positive number"))
         };
         match flag.as_str() {
-            "--preset" => a.preset = Preset::parse(&value)?,
+            "--preset" => a.preset = Preset::parse(&value).map_err(|e| format!("--preset: {e}"))?,
             "--envs" => a.envs = Some(int(&value)?),
             "--iterations" => a.iterations = int(&value)?,
             "--minutes" => a.minutes = real(&value)?,
@@ -141,6 +146,7 @@ fn parse_args() -> Result<Args, String> {
             }
             "--eval-envs" => a.eval_envs = int(&value)?,
             "--motions" => a.motions = Some(PathBuf::from(value)),
+            "--save-interval" => a.save_interval = int(&value)?,
             other => return Err(format!("unknown flag {other} (use {FLAGS})")),
         }
     }
@@ -165,9 +171,19 @@ fn metric(m: &IterationMetrics, names: &[String], name: &str) -> f64 {
         .unwrap_or(f64::NAN)
 }
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
+fn main() -> std::process::ExitCode {
+    match run() {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("train_g1: {e}");
+            std::process::ExitCode::from(2)
+        }
+    }
+}
+
+fn run() -> Result<(), Box<dyn std::error::Error>> {
     let args = parse_args()?;
-    std::fs::create_dir_all(&args.out)?;
+    std::fs::create_dir_all(&args.out).map_err(|e| format!("--out {}: {e}", args.out.display()))?;
     let envs = args.envs.unwrap_or(args.preset.default_envs());
     let mut cfg = args.preset.configs(envs, args.threads);
     cfg.env.seed = args.seed;
@@ -211,26 +227,28 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     cfg.env.motions = args.motions.clone().map(hafo::motion::MotionConfig::new);
-    std::fs::write(
-        args.out.join("env_config.json"),
-        serde_json::to_string_pretty(&cfg.env)?,
+    hafo::ppo::tensors::write_atomic(
+        &args.out.join("env_config.json"),
+        serde_json::to_string_pretty(&cfg.env)?.as_bytes(),
     )?;
-    std::fs::write(
-        args.out.join("train_config.json"),
-        serde_json::to_string_pretty(&cfg.train)?,
+    hafo::ppo::tensors::write_atomic(
+        &args.out.join("train_config.json"),
+        serde_json::to_string_pretty(&cfg.train)?.as_bytes(),
     )?;
     let env = HafoG1Env::new(cfg.env.clone())?;
     let interactive = std::io::stdout().is_terminal();
     let runner_cfg = RunnerConfig {
         seed: args.seed,
         log_dir: Some(args.out.clone()),
-        save_interval: 50,
+        save_interval: args.save_interval,
         print_interval: if interactive { 0 } else { 1 },
         ..RunnerConfig::default()
     };
     let mut runner = Runner::new(env, cfg.train.clone(), runner_cfg)?;
     if let Some(ckpt) = &args.resume {
-        let env_restored = runner.load_checkpoint(ckpt)?;
+        let env_restored = runner
+            .load_checkpoint(ckpt)
+            .map_err(|e| format!("--resume {}: {e}", ckpt.display()))?;
         println!(
             "resumed from {} at iteration {} (environment state restored: {env_restored})",
             ckpt.display(),

@@ -75,7 +75,8 @@ fn parse_args(args: impl Iterator<Item = String>) -> Result<Args, String> {
 
 /// Builds the model and compares; `Err` is a bad file or argument.
 fn run(args: &Args) -> Result<f64, String> {
-    let reference = Reference::from_file(&args.reference).map_err(|e| e.to_string())?;
+    let reference = Reference::from_file(&args.reference)
+        .map_err(|e| format!("--reference {}: {e}", args.reference))?;
     let options = if reference.free_flyer {
         LoadOptions::free_flyer()
     } else {
@@ -103,7 +104,10 @@ fn run(args: &Args) -> Result<f64, String> {
             }),
         },
     }
-    .map_err(|e| e.to_string())?;
+    .map_err(|e| match &args.source {
+        Source::Urdf(path) => format!("--urdf {path}: {e}"),
+        Source::Robot(name) => format!("--robot {name}: {e}"),
+    })?;
     let report = compare(&model, &reference).map_err(|e| e.to_string())?;
     print!("{report}");
     let worst = report.max_mixed_error();

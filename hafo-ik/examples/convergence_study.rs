@@ -48,63 +48,138 @@ fn smallest_singular_values(ik: &IkSolver, q: &[f64]) -> Vec<f64> {
         .collect()
 }
 
-/// Settings overridden by environment variables `IK_<FIELD>` (study knobs).
-fn overrides(mut s: IkSettings) -> IkSettings {
-    let get = |k: &str| std::env::var(k).ok().map(|v| v.parse::<f64>().expect(k));
-    if let Some(v) = get("IK_WINDOW") {
+/// Settings overridden by environment variables `IK_<FIELD>` (study knobs); a value that is not a number is an
+/// error naming the variable.
+fn overrides(mut s: IkSettings) -> Result<IkSettings, String> {
+    let get = |k: &str| -> Result<Option<f64>, String> {
+        match std::env::var(k) {
+            Ok(v) => v
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .map(Some)
+                .ok_or_else(|| format!("{k}={v}: not a finite number")),
+            Err(_) => Ok(None),
+        }
+    };
+    if let Some(v) = get("IK_WINDOW")? {
         s.stall_window = v as usize;
     }
-    if let Some(v) = get("IK_PROGRESS") {
+    if let Some(v) = get("IK_PROGRESS")? {
         s.stall_progress = v;
     }
-    if let Some(v) = get("IK_DAMPING") {
+    if let Some(v) = get("IK_DAMPING")? {
         s.damping = v;
     }
-    if let Some(v) = get("IK_CANDIDATES") {
+    if let Some(v) = get("IK_CANDIDATES")? {
         s.restart_candidates = v as usize;
     }
-    if let Some(v) = get("IK_RESTARTS") {
+    if let Some(v) = get("IK_RESTARTS")? {
         s.restarts = v as usize;
     }
-    if let Some(v) = get("IK_LENGTH") {
+    if let Some(v) = get("IK_LENGTH")? {
         s.restart_length = v;
     }
-    if let Some(v) = get("IK_ERROR_DAMPING") {
+    if let Some(v) = get("IK_ERROR_DAMPING")? {
         s.error_damping = v;
     }
-    if let Some(v) = get("IK_POSTURE") {
+    if let Some(v) = get("IK_POSTURE")? {
         s.posture_weight = v;
     }
-    if let Some(v) = get("IK_SEED") {
+    if let Some(v) = get("IK_SEED")? {
         s.seed = v as u64;
     }
-    s
+    s.validate().map_err(|e| format!("IK_* settings: {e}"))?;
+    Ok(s)
 }
 
-fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    let value = |name: &str| {
-        args.iter()
-            .position(|a| a == name)
-            .and_then(|i| args.get(i + 1))
-            .cloned()
-    };
-    let seeds: Vec<u64> = value("--seeds")
-        .unwrap_or_else(|| "2026".into())
-        .split(',')
-        .map(|s| s.parse().expect("seed"))
-        .collect();
-    let targets: usize = value("--targets").map_or(500, |s| s.parse().expect("targets"));
-    let budget: usize = value("--budget").map_or(100, |s| s.parse().expect("budget"));
-    let show_failures = args.iter().any(|a| a == "--failures");
-    let descent_stats = args.iter().any(|a| a == "--descents");
+/// Command-line options.
+struct Options {
+    seeds: Vec<u64>,
+    targets: usize,
+    budget: usize,
+    ticks: Option<usize>,
+    show_failures: bool,
+    descent_stats: bool,
+}
 
-    let settings = overrides(IkSettings::default());
+/// Parses the flags of the usage line; anything else is an error.
+fn parse() -> Result<Options, String> {
+    let mut o = Options {
+        seeds: vec![2026],
+        targets: 500,
+        budget: 100,
+        ticks: None,
+        show_failures: false,
+        descent_stats: false,
+    };
+    let argv: Vec<String> = std::env::args().skip(1).collect();
+    let mut it = argv.iter();
+    while let Some(flag) = it.next() {
+        match flag.as_str() {
+            "--failures" => {
+                o.show_failures = true;
+                continue;
+            }
+            "--descents" => {
+                o.descent_stats = true;
+                continue;
+            }
+            _ => {}
+        }
+        let v = it.next().ok_or_else(|| format!("{flag} needs a value"))?;
+        let count = || {
+            v.parse::<usize>()
+                .ok()
+                .filter(|&n| n > 0)
+                .ok_or_else(|| format!("{flag} {v}: need a whole number >= 1"))
+        };
+        match flag.as_str() {
+            "--seeds" => {
+                o.seeds = v
+                    .split(',')
+                    .map(|s| s.parse().map_err(|e| format!("--seeds {v}: {e}")))
+                    .collect::<Result<_, _>>()?
+            }
+            "--targets" => o.targets = count()?,
+            "--budget" => o.budget = count()?,
+            "--ticks" => o.ticks = Some(count()?),
+            other => {
+                return Err(format!(
+                    "unknown flag {other} (use --seeds S,S --targets N --budget N --ticks N --failures --descents)"
+                ))
+            }
+        }
+    }
+    Ok(o)
+}
+
+fn main() -> std::process::ExitCode {
+    let (options, settings) = match parse().and_then(|o| Ok((o, overrides(IkSettings::default())?)))
+    {
+        Ok(v) => v,
+        Err(e) => {
+            eprintln!("convergence_study: {e}");
+            return std::process::ExitCode::from(2);
+        }
+    };
+    study(options, settings);
+    std::process::ExitCode::SUCCESS
+}
+
+fn study(options: Options, settings: IkSettings) {
+    let Options {
+        seeds,
+        targets,
+        budget,
+        ticks,
+        show_failures,
+        descent_stats,
+    } = options;
     println!("settings {settings:?}");
     let (q_default, mut ik) = g1_arm_ik(settings.clone());
-    if let Some(n) = value("--ticks") {
+    if let Some(n) = ticks {
         // CPU-time probe (run under `perf stat -e task-clock`): the benchmark's tick, n times.
-        let n: usize = n.parse().expect("ticks");
         let mut q_target = q_default.clone();
         let values = [0.4, 0.3, -0.2, 0.9, 0.2, -0.3, 0.1];
         for (k, &i) in ik.joints().idx_q.clone().iter().enumerate() {

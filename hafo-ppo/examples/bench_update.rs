@@ -73,24 +73,61 @@ fn process_cpu_seconds() -> Option<f64> {
     Some(ticks / 100.0)
 }
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let argv: Vec<String> = std::env::args().collect();
-    let get = |flag: &str| {
-        argv.iter()
-            .position(|a| a == flag)
-            .and_then(|i| argv.get(i + 1))
-            .cloned()
+/// Command-line options.
+struct Options {
+    threads: Vec<usize>,
+    repeats: usize,
+    epochs: Option<usize>,
+    block_rows: usize,
+    skip_matmul: bool,
+}
+
+/// Parses the flags of the usage line; anything else is an error.
+fn parse() -> Result<Options, String> {
+    let mut o = Options {
+        threads: vec![1, 2],
+        repeats: 1,
+        epochs: None,
+        block_rows: NetworkConfig::default().block_rows,
+        skip_matmul: false,
     };
-    let threads: Vec<usize> = get("--threads")
-        .unwrap_or_else(|| "1,2".into())
-        .split(',')
-        .filter_map(|s| s.parse().ok())
-        .collect();
-    let repeats: usize = get("--repeats").and_then(|s| s.parse().ok()).unwrap_or(1);
+    let argv: Vec<String> = std::env::args().skip(1).collect();
+    let mut it = argv.iter();
+    while let Some(flag) = it.next() {
+        if flag == "--skip-matmul" {
+            o.skip_matmul = true;
+            continue;
+        }
+        let v = it.next().ok_or_else(|| format!("{flag} needs a value"))?;
+        let count = |x: &str| {
+            x.parse::<usize>()
+                .ok()
+                .filter(|&n| n > 0)
+                .ok_or_else(|| format!("{flag} {v}: need whole numbers >= 1"))
+        };
+        match flag.as_str() {
+            "--threads" => o.threads = v.split(',').map(count).collect::<Result<_, _>>()?,
+            "--repeats" => o.repeats = count(v)?,
+            "--epochs" => o.epochs = Some(count(v)?),
+            "--block-rows" => o.block_rows = count(v)?,
+            other => {
+                return Err(format!(
+                    "unknown flag {other} (use --threads 1,2 --repeats N --epochs N --block-rows N --skip-matmul)"
+                ))
+            }
+        }
+    }
+    Ok(o)
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let options = parse()?;
+    let threads = options.threads.clone();
+    let repeats = options.repeats;
     let spec = spec();
     let mut ppo_cfg = PpoConfig::default();
     // `--epochs N` shortens the update for profiling (the shapes stay the same).
-    if let Some(e) = get("--epochs").and_then(|s| s.parse().ok()) {
+    if let Some(e) = options.epochs {
         ppo_cfg.num_learning_epochs = e;
     }
     let flops = update_flops(&ppo_cfg);
@@ -103,7 +140,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             modes.push((1, Parallelism::Agents));
         } else {
             modes.push((t, Parallelism::Agents));
-            if !argv.iter().any(|a| a == "--skip-matmul") {
+            if !options.skip_matmul {
                 modes.push((t, Parallelism::Matmul));
             }
         }
@@ -111,9 +148,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for (t, par) in modes {
         let net = |std| NetworkConfig {
             init_std: std,
-            block_rows: get("--block-rows")
-                .and_then(|s| s.parse().ok())
-                .unwrap_or(NetworkConfig::default().block_rows),
+            block_rows: options.block_rows,
             ..Default::default()
         };
         let cfg = TrainConfig {

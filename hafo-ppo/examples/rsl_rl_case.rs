@@ -10,8 +10,13 @@ use hafo_ppo::loss::gaussian_log_prob;
 use hafo_ppo::{ActorCritic, AdamWConfig, MlpActorCritic, NetworkConfig, PpoConfig, Rng};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let out = std::env::args()
-        .nth(1)
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.len() > 1 || args.first().is_some_and(|a| a.starts_with('-')) {
+        return Err(format!("usage: rsl_rl_case [OUT.json]; got {args:?}").into());
+    }
+    let out = args
+        .first()
+        .cloned()
         .unwrap_or_else(|| "hafo-ppo/tests/data/rsl_rl_case.json".into());
     let (n, da, dc, na) = (256usize, 12usize, 16usize, 4usize);
     let hidden = vec![32usize, 32];
@@ -97,7 +102,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         },
         "minibatches": minibatches,
     });
-    std::fs::write(&out, serde_json::to_string(&case)?)?;
+    std::fs::write(&out, serde_json::to_string(&case)?).map_err(|e| format!("{out}: {e}"))?;
     println!("wrote {out}");
     Ok(())
 }

@@ -7,25 +7,38 @@ use hafo_ppo::{NetworkConfig, PpoConfig, Runner, RunnerConfig, TrainConfig};
 /// Doing nothing scores about −5.4, the PD law about −1.2.
 pub const THRESHOLD: f64 = -1.6;
 
-/// Parses `--iterations N`, `--threads N`, `--log-dir DIR` (all optional).
-pub fn args(default_iterations: usize) -> (usize, usize, Option<std::path::PathBuf>) {
-    let argv: Vec<String> = std::env::args().collect();
-    let get = |flag: &str| {
-        argv.iter()
-            .position(|a| a == flag)
-            .and_then(|i| argv.get(i + 1))
-            .cloned()
-    };
-    let iterations = get("--iterations")
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(default_iterations);
-    let threads = get("--threads").and_then(|v| v.parse().ok()).unwrap_or(1);
-    (iterations, threads, get("--log-dir").map(Into::into))
+/// Parses `--iterations N`, `--threads N`, `--log-dir DIR` (all optional); anything else is an error.
+pub fn args(
+    default_iterations: usize,
+) -> Result<(usize, usize, Option<std::path::PathBuf>), String> {
+    let argv: Vec<String> = std::env::args().skip(1).collect();
+    let (mut iterations, mut threads, mut log_dir) = (default_iterations, 1, None);
+    let mut it = argv.iter();
+    while let Some(flag) = it.next() {
+        let v = it.next().ok_or_else(|| format!("{flag} needs a value"))?;
+        let count = || {
+            v.parse::<usize>()
+                .ok()
+                .filter(|&n| n > 0)
+                .ok_or_else(|| format!("{flag} {v}: need a whole number >= 1"))
+        };
+        match flag.as_str() {
+            "--iterations" => iterations = count()?,
+            "--threads" => threads = count()?,
+            "--log-dir" => log_dir = Some(v.into()),
+            other => {
+                return Err(format!(
+                    "unknown flag {other} (use --iterations N --threads N --log-dir DIR)"
+                ))
+            }
+        }
+    }
+    Ok((iterations, threads, log_dir))
 }
 
 /// Trains on the point-mass task and prints the final line; exit code 1 if unsolved.
 pub fn run(two_agents: bool) -> Result<(), Box<dyn std::error::Error>> {
-    let (iterations, threads, log_dir) = args(150);
+    let (iterations, threads, log_dir) = args(150)?;
     let env_cfg = PointMassConfig {
         num_envs: 256,
         two_agents,
