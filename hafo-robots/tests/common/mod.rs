@@ -29,3 +29,12 @@ pub fn shared_urdf(relative: &str) -> Option<PathBuf> {
 
 pub const G1_URDF: &str = "g1/g1_29dof_rev_1_0.urdf";
 pub const H1_2_URDF: &str = "h1_2/h1_2.urdf";
+
+/// How many times more cases the mutation tests run: 10 when the environment variable `HAFO_LONG_TESTS` is set
+/// (to anything but `0` or nothing), 1 otherwise (CI).
+pub fn long_factor() -> u32 {
+    match std::env::var("HAFO_LONG_TESTS") {
+        Ok(v) if !v.is_empty() && v != "0" => 10,
+        _ => 1,
+    }
+}
