@@ -58,15 +58,20 @@ pub fn tiny_trained_policy(dir: &Path) -> HafoEnvConfig {
 }
 
 /// The binary of example `name` (of this package or another workspace member): `cargo build --example name`
-/// is run once per process with the profile the test binary was built with (a no-op when `cargo test` already
-/// built it), so the binary is never stale; then it is read from `target/<profile>/examples/`.
-/// (Not every test file that includes this module uses it.)
+/// is run once per process with the profile and into the target folder the test binary was built with (a
+/// no-op when `cargo test` already built it, as it builds every example), so the binary is never stale; then
+/// it is read from `target/<profile>/examples/`. (The same way as `tests/report_smoke.rs` on main.)
 #[allow(dead_code)]
 pub fn example_binary(name: &str) -> std::path::PathBuf {
     use std::path::PathBuf;
     use std::sync::Mutex;
     static BUILT: Mutex<Vec<String>> = Mutex::new(Vec::new());
-    // target/<profile>/deps/<test binary>
+    // CARGO_TARGET_TMPDIR is <target>/tmp, whatever --target-dir or CARGO_TARGET_DIR said.
+    let target = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .parent()
+        .expect("CARGO_TARGET_TMPDIR is target/tmp")
+        .to_path_buf();
+    // target/<profile dir>/deps/<test binary>
     let exe = std::env::current_exe().expect("the test binary's path");
     let profile_dir = exe
         .parent()
@@ -78,16 +83,14 @@ pub fn example_binary(name: &str) -> std::path::PathBuf {
         .join(format!("{name}{}", std::env::consts::EXE_SUFFIX));
     let mut built = BUILT.lock().unwrap_or_else(|e| e.into_inner());
     if !built.iter().any(|b| b == name) {
-        // The test profile writes into target/debug as dev does: build with the profile this binary came from.
+        // `cargo test` builds with the `test` profile into target/debug, `--release` into target/release.
         let profile = match profile_dir.file_name().and_then(|f| f.to_str()) {
-            Some("debug") => "test".to_owned(),
+            Some("debug") | None => "test".to_owned(),
             Some(other) => other.to_owned(),
-            None => "test".to_owned(),
         };
         let cargo = std::env::var_os("CARGO").unwrap_or_else(|| env!("CARGO").into());
-        let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
         let status = std::process::Command::new(cargo)
-            .current_dir(&root)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
             .args([
                 "build",
                 "--quiet",
@@ -97,6 +100,8 @@ pub fn example_binary(name: &str) -> std::path::PathBuf {
                 "--profile",
                 &profile,
             ])
+            .arg("--target-dir")
+            .arg(&target)
             .status()
             .expect("cargo runs");
         assert!(status.success(), "cargo build --example {name} failed");
