@@ -97,7 +97,7 @@ fn parse_args(argv: &[String]) -> Result<Args, String> {
                     .parse()
                     .map_err(|e| format!("--hand-ramp {value}: {e}"))?
             }
-            "--threads" => a.threads = int(&value)?.max(1) as usize,
+            "--threads" => a.threads = int(&value)? as usize,
             "--motions" => a.motions = Some(PathBuf::from(value)),
             "--report" => a.report = Some(PathBuf::from(value)),
             "--font" => a.font = PathBuf::from(value),
@@ -108,6 +108,34 @@ fn parse_args(argv: &[String]) -> Result<Args, String> {
                 ))
             }
         }
+    }
+    if a.envs == 0 || a.threads == 0 {
+        return Err("--envs and --threads must be at least 1".into());
+    }
+    if !(a.seconds.is_finite() && a.seconds > 0.0) {
+        return Err(format!("--seconds {}: need a finite number > 0", a.seconds));
+    }
+    let settle = EvalConfig::default().settle_s;
+    if a.seconds <= settle {
+        return Err(format!(
+            "--seconds {}: need more than the {settle} s the metrics skip while the robot settles",
+            a.seconds
+        ));
+    }
+    if !(0.0..=1.0).contains(&a.alpha) {
+        return Err(format!("--alpha {}: need a number in [0, 1]", a.alpha));
+    }
+    if !(a.hand_ramp_s.is_finite() && a.hand_ramp_s >= 0.0) {
+        return Err(format!(
+            "--hand-ramp {}: need a finite number >= 0",
+            a.hand_ramp_s
+        ));
+    }
+    if !["hand-loads", "suspension", "thrust", "none", "all"].contains(&a.protocol.as_str()) {
+        return Err(format!(
+            "--protocol {}: use hand-loads, suspension, thrust, none or all",
+            a.protocol
+        ));
     }
     Ok(a)
 }

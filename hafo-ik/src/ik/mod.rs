@@ -43,6 +43,6 @@ mod tick;
 
 pub use joints::JointSet;
 pub use report::{SolveReport, SolveStatus, TaskError, TickReport};
-pub use settings::IkSettings;
+pub use settings::{IkSettings, MAX_RESTART_CANDIDATES};
 pub use solver::IkSolver;
 pub use task::{FrameTask, TaskKind};

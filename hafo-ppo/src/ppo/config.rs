@@ -167,6 +167,15 @@ pub enum Parallelism {
     Matmul,
 }
 
+/// Largest rollout the trainer allocates, in stored values (observations, actions, means and per-sample
+/// scalars of every agent; 2^31 f32 values are 8 GiB): larger ones are refused with
+/// [`PpoError::InvalidConfig`](crate::PpoError::InvalidConfig) instead of aborting on a failed allocation.
+pub const MAX_ROLLOUT_ELEMENTS: usize = 1 << 31;
+
+/// Most worker threads [`TrainConfig::threads`] may ask for (more is a typo, and building the pool would spawn
+/// them all before failing).
+pub const MAX_THREADS: usize = 1024;
+
 /// Complete trainer configuration: PPO, one network config per agent, threading.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]

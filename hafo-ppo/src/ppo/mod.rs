@@ -14,5 +14,7 @@ mod storage;
 mod update;
 
 pub use agent::{Agent, AgentUpdateStats, RolloutBatch};
-pub use config::{LrSchedule, Parallelism, PpoConfig, TrainConfig};
+pub use config::{
+    LrSchedule, Parallelism, PpoConfig, TrainConfig, MAX_ROLLOUT_ELEMENTS, MAX_THREADS,
+};
 pub use multi_agent::MultiAgentPpo;
