@@ -27,9 +27,8 @@ pub enum Preset {
     Paper,
     /// Meant to learn fastest per wall-clock second on a 2-core CPU (docs/reproducing.md lists every deviation
     /// from [`Preset::Paper`] with what was measured): networks [256, 128, 64], 1024 environments, observation
-    /// normalisation, α steps of +0.05 / −0.05 per episode, a force level that rises +0.05 after an episode of at
-    /// least 450 steps and falls −0.25 after a shorter one, a penalty curriculum that rises above 475 steps with
-    /// its horizon scaled to the environment count, the ω_xy penalty among the scaled terms, initial σ 0.5 / 0.6, upper-body entropy
+    /// normalisation, force-level and α steps of +0.05 / −0.05 per episode, a penalty-curriculum horizon scaled to
+    /// the environment count, the ω_xy penalty among the scaled terms, initial σ 0.5 / 0.6, upper-body entropy
     /// 0.001, contact tolerance 1e-3 and a reset twist of ±0.1.
     Cpu,
 }
@@ -84,38 +83,31 @@ impl Preset {
             ..HafoEnvConfig::default()
         };
         if self == Self::Cpu {
-            // A CPU run sees ~20x fewer episodes per environment than FALCON's GPU runs, so both levels move in
-            // steps of 0.05. A threshold rule `+u` per long episode, `−d` per short one settles where a fraction
-            // u / (u + d) of the episodes are short. α rises +0.05 after an episode longer than 210 steps and
-            // falls −0.05 after one shorter than 200 (one in two short). The force level rises +0.05 only after
-            // an episode of at least 90 % of the limit (450 steps) and falls −0.25 after a shorter one, so it
-            // settles where one episode in six is shorter than 450 steps: FALCON's ±0.02 at 210 / 200 (and
-            // ±0.05 here before) settled at one in two and held the training episodes at 300-340 steps.
-            env.imitation.curriculum.rule = hafo_forces::CurriculumRule::Threshold {
+            // A CPU run sees ~20x fewer episodes per environment than FALCON's GPU runs: the force level and α
+            // climb +0.05 per long episode and fall −0.05 per short one, so a level settles where about one
+            // episode in two is long (FALCON's force rule, +0.02/−0.02, settles there too, 2.5x slower; its α
+            // rule's +0.05/−0.01 at one in six); the penalty scale's running length averages over as many episodes
+            // per environment as FALCON's (10 000 of 4096 environments) and moves 3x faster per call.
+            let rule = hafo_forces::CurriculumRule::Threshold {
                 raise_above: 210.0,
                 lower_below: 200.0,
                 raise_step: 0.05,
                 lower_step: 0.05,
             };
-            env.forces.curriculum.rule = hafo_forces::CurriculumRule::Threshold {
-                raise_above: 449.5,
-                lower_below: 449.5,
-                raise_step: 0.05,
-                lower_step: 0.25,
-            };
-            // The penalty scale's running length averages over as many episodes per environment as FALCON's
-            // (10 000 of 4096 environments) and moves 3x faster per call.
+            env.forces.curriculum.rule = rule;
+            env.imitation.curriculum.rule = rule;
             let pc = &mut env.penalty_curriculum;
             pc.ema_horizon = (pc.ema_horizon * num_envs as f64 / 4096.0).max(1.0);
             pc.up_rate = 3e-4;
             pc.down_rate = 3e-4;
             // FALCON raises the penalties while the running length is above 210 steps (42 % of the 10 s
             // limit) and lowers them only below 40. On the CPU hour that kept raising them to the full weights
-            // while 70-80 % of the episodes ended in a fall (length 450 → 240 in the last 20 minutes). Here
-            // they rise only above 475 steps, past where the force rule holds the length, so the forces
-            // come first and the penalties once the force level stops rising; they fall back below 300.
-            pc.raise_above = 475.0;
+            // while 70-80 % of the episodes ended in a fall (length 450 → 240 in the last 20 minutes); here
+            // they rise only above 400 steps and fall back below 300.
+            pc.raise_above = 400.0;
             pc.lower_below = 300.0;
+            // The paper's ω_xy weight (−1.0) is 20x FALCON's (−0.05); unscaled it was the largest term of the
+            // lower body's return while the robot still fell (−12 per second), so it joins the scaled terms.
             pc.terms.push(hafo_rewards::RewardTerm::HorizontalAngVel);
             // Stop the contact sweeps at a force change of 1e-3 of the largest force (0.3 N standing) instead
             // of 1e-4: 86 % of the solves then converge (49 % before) and the env steps 28 % faster.

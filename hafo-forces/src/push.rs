@@ -297,6 +297,10 @@ pub struct RandomThrustConfig {
     pub offset_min: Vector3<f64>,
     /// See `offset_min`.
     pub offset_max: Vector3<f64>,
+    /// Largest impulse of one pulse (N·s): a drawn magnitude is cut to `max_impulse_ns / duration`, so a long
+    /// pulse is not as strong as a short one (`None`: no cut). The paper's Fig. 3e-f thrust, 250 N for 0.2 s,
+    /// is 50 N·s.
+    pub max_impulse_ns: Option<f64>,
 }
 
 impl Default for RandomThrustConfig {
@@ -308,12 +312,13 @@ impl Default for RandomThrustConfig {
             frame: ThrustFrame::Heading,
             offset_min: Vector3::zeros(),
             offset_max: Vector3::zeros(),
+            max_impulse_ns: None,
         }
     }
 }
 
 /// Random force pulses from random directions of the 8, at random intervals.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct RandomThrust {
     config: RandomThrustConfig,
     rng: ForceRng,
@@ -340,6 +345,9 @@ impl RandomThrust {
         config_range("random_thrust.magnitude", config.magnitude, 0.0)?;
         config_finite3("random_thrust.offset_min", &config.offset_min)?;
         config_finite3("random_thrust.offset_max", &config.offset_max)?;
+        if let Some(j) = config.max_impulse_ns {
+            config_positive("random_thrust.max_impulse_ns", j)?;
+        }
         let mut s = Self {
             current: Thrust {
                 magnitude: 0.0,
@@ -389,8 +397,14 @@ impl RandomThrust {
             let d = c.durations_s[self.rng.random_range(0..c.durations_s.len())];
             let offset =
                 Vector3::from_fn(|i, _| uniform(&mut self.rng, c.offset_min[i], c.offset_max[i]));
+            let mut magnitude = uniform_pair(&mut self.rng, c.magnitude);
+            if let Some(j) = c.max_impulse_ns {
+                if d > 0.0 {
+                    magnitude = magnitude.min(j / d);
+                }
+            }
             self.current = Thrust {
-                magnitude: uniform_pair(&mut self.rng, c.magnitude) * s,
+                magnitude: magnitude * s,
                 direction: Direction8(k),
                 frame: c.frame,
                 profile: ThrustProfile::Pulse { duration: d },

@@ -183,6 +183,32 @@ proptest! {
         prop_assert!(w.force.norm() <= 250.0 * level + 1e-9);
     }
 
+    /// With an impulse cap, no pulse of a training thrust carries more than `cap · level` N·s, whatever its
+    /// length; every pulse is horizontal (a thrust direction of the 8).
+    #[test]
+    fn thrust_impulse_is_capped(seed in 0u64..1000, level in 0.0..1.0f64, cap in 5.0..80.0f64, body in body_state()) {
+        let cfg = RandomThrustConfig {
+            interval_s: (0.3, 1.5),
+            durations_s: vec![0.1, 0.2, 0.5, 1.0],
+            max_impulse_ns: Some(cap),
+            ..RandomThrustConfig::default()
+        };
+        let mut thrust = RandomThrust::new(cfg, seed).unwrap();
+        let dt = 0.02;
+        let (mut impulse, mut onset) = (0.0, f64::NAN);
+        for _ in 0..500 {
+            let w = thrust.step(dt, level, &body).unwrap();
+            prop_assert!(w.force.z.abs() < 1e-9);
+            let start = thrust.current().start_time;
+            if start != onset {
+                prop_assert!(impulse <= cap * level + 250.0 * level * dt + 1e-9);
+                impulse = 0.0;
+                onset = start;
+            }
+            impulse += w.force.norm() * dt;
+        }
+    }
+
     /// ẋ_des is the time derivative of x_des inside every phase (central difference).
     #[test]
     fn schedule_velocity_is_derivative(t in 0.01..7.99f64, h in 0.1..2.0f64) {

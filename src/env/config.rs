@@ -3,10 +3,11 @@
 //! says so.
 
 use hafo_forces::{
-    ActivationConfig, CurriculumConfig, HandLoadConfig, SpringDamperConfig, SuspensionRanges,
-    VelocityPushConfig,
+    ActivationConfig, CurriculumConfig, HandLoadConfig, RandomThrustConfig, SpringDamperConfig,
+    SuspensionRanges, ThrustFrame, VelocityPushConfig,
 };
 use hafo_rewards::{PenaltyCurriculumConfig, RewardConfig};
+use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 use crate::error::HafoError;
@@ -368,6 +369,62 @@ pub struct ForceSetup {
     pub push: VelocityPushConfig,
     /// Force curriculum (FALCON: start 0.1, +0.02 above 210 steps, −0.02 below 200).
     pub curriculum: CurriculumConfig,
+    /// Apply random thrust pulses at the pelvis besides the velocity pushes (the paper trains with
+    /// "high-frequency random pushing" and tests 250 N for 0.2 s in its Fig. 3e-f).
+    pub thrust_enabled: bool,
+    /// Thrust pulses: horizontal, one of 8 directions in the heading frame, magnitude scaled by the level.
+    /// Default (ours; the paper gives no training distribution): a pulse every U(4, 8) s lasting 0.2, 0.4,
+    /// 0.6, 0.8 or 1 s, of U(0, 250) N cut to an impulse of 50 N·s (the paper's 250 N × 0.2 s).
+    pub thrust: RandomThrustConfig,
+    /// Box of the spring's attachment point in pelvis coordinates (m), drawn per episode (the paper
+    /// randomises the application point without bounds; these are ours): x, y ±5 cm, z 0 to +10 cm.
+    pub spring_offset: OffsetBox,
+    /// Box of the hand loads' application point in each rubber-hand frame (m), drawn per episode and hand
+    /// (ours): ±2 cm on each axis.
+    pub hand_offset: OffsetBox,
+    /// Range of the delay before the spring can engage in an episode (s), drawn per episode, so not every
+    /// episode starts on the spring (ours): U(0, 3).
+    pub spring_start_delay_s: (f64, f64),
+}
+
+/// An axis-aligned box of offsets `[min, max]` (m) in a body's coordinates; each component is drawn
+/// uniformly between its bounds.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OffsetBox {
+    /// Lower corner (m).
+    pub min: [f64; 3],
+    /// Upper corner (m).
+    pub max: [f64; 3],
+}
+
+impl OffsetBox {
+    /// The box holding only the origin (no randomisation).
+    pub const ZERO: Self = Self {
+        min: [0.0; 3],
+        max: [0.0; 3],
+    };
+
+    /// The box `[-h, h]` on every axis.
+    #[must_use]
+    pub fn symmetric(h: f64) -> Self {
+        Self {
+            min: [-h; 3],
+            max: [h; 3],
+        }
+    }
+
+    /// One offset drawn uniformly in the box.
+    pub(crate) fn sample(&self, rng: &mut rand_chacha::ChaCha8Rng) -> Vector3<f64> {
+        Vector3::from_fn(|k, _| super::robot::uniform(rng, (self.min[k], self.max[k])))
+    }
+
+    fn validate(&self, field: &'static str) -> Result<(), HafoError> {
+        for k in 0..3 {
+            check_range(field, (self.min[k], self.max[k]), f64::NEG_INFINITY)?;
+        }
+        Ok(())
+    }
 }
 
 impl Default for ForceSetup {
@@ -384,18 +441,40 @@ impl Default for ForceSetup {
             push_enabled: true,
             push: VelocityPushConfig::default(),
             curriculum: CurriculumConfig::default(),
+            thrust_enabled: true,
+            thrust: RandomThrustConfig {
+                interval_s: (4.0, 8.0),
+                durations_s: vec![0.2, 0.4, 0.6, 0.8, 1.0],
+                magnitude: (0.0, 250.0),
+                frame: ThrustFrame::Heading,
+                offset_min: Vector3::zeros(),
+                offset_max: Vector3::zeros(),
+                max_impulse_ns: Some(50.0),
+            },
+            spring_offset: OffsetBox {
+                min: [-0.05, -0.05, 0.0],
+                max: [0.05, 0.05, 0.1],
+            },
+            hand_offset: OffsetBox::symmetric(0.02),
+            spring_start_delay_s: (0.0, 3.0),
         }
     }
 }
 
 impl ForceSetup {
-    /// Every force switched off (the curriculum still exists, at its configured levels).
+    /// Every force switched off (the curriculum still exists, at its configured levels), and the
+    /// application points and the spring's start delay not randomised: what an evaluation protocol starts
+    /// from before it adds its own forces.
     #[must_use]
     pub fn disabled() -> Self {
         Self {
             spring_enabled: false,
             hand_loads_enabled: false,
             push_enabled: false,
+            thrust_enabled: false,
+            spring_offset: OffsetBox::ZERO,
+            hand_offset: OffsetBox::ZERO,
+            spring_start_delay_s: (0.0, 0.0),
             ..Self::default()
         }
     }
@@ -616,6 +695,13 @@ impl HafoEnvConfig {
         check_prob(
             "forces.spring_episode_probability",
             self.forces.spring_episode_probability,
+        )?;
+        self.forces.spring_offset.validate("forces.spring_offset")?;
+        self.forces.hand_offset.validate("forces.hand_offset")?;
+        check_range(
+            "forces.spring_start_delay_s",
+            self.forces.spring_start_delay_s,
+            0.0,
         )?;
         check_range("reset.lower_dof_scale", self.reset.lower_dof_scale, 0.0)?;
         check_nonneg("reset.root_velocity", self.reset.root_velocity)?;

@@ -73,8 +73,8 @@ use rayon::prelude::*;
 
 pub use config::{
     CommandConfig, ForceSetup, HafoEnvConfig, ImitationConfig, ImitationMode, NonFiniteActions,
-    ObsScales, RandomizationConfig, ReferenceConfig, ResetConfig, SolverBudget, TerminationConfig,
-    SPRING_ON_THRESHOLD_N,
+    ObsScales, OffsetBox, RandomizationConfig, ReferenceConfig, ResetConfig, SolverBudget,
+    TerminationConfig, SPRING_ON_THRESHOLD_N,
 };
 pub use monitor::ContactExtremes;
 pub use robot::{RobotLayout, NUM_JOINTS, NUM_LOWER, NUM_UPPER};

@@ -5,7 +5,7 @@ use std::sync::Arc;
 use hafo_dynamics::sim::{readout, step, SimData, SimModel};
 use hafo_dynamics::BodyId;
 use hafo_forces::{
-    env_seed, Activation, AnchorSchedule, ArmLimits, BodyState, HandInput, HandLoads,
+    env_seed, Activation, AnchorSchedule, ArmLimits, BodyState, HandInput, HandLoads, RandomThrust,
     ScheduleSampler, SpringDamper, VelocityPush, Wrench,
 };
 use hafo_rewards::{AirTimeTracker, RewardOutput, RewardSnapshot, TermValues};
@@ -73,6 +73,17 @@ pub(crate) struct EnvState {
     spring_this_episode: bool,
     hands: HandLoads,
     push: VelocityPush,
+    /// Training thrust pulses at the pelvis.
+    thrust: RandomThrust,
+    /// Draws of the disturbances' randomisation (application points, spring delay), a stream of its own so
+    /// that the others do not change when it is switched off.
+    disturb_rng: ChaCha8Rng,
+    /// This episode's spring attachment point in pelvis coordinates (m).
+    spring_offset: Vector3<f64>,
+    /// This episode's hand-load application points in the rubber-hand frames (m).
+    hand_offset: [Vector3<f64>; 2],
+    /// This episode's delay before the spring may engage (s).
+    spring_delay: f64,
     spring_force: Vector3<f64>,
     hand_forces: [Vector3<f64>; 2],
     /// Policy steps this episode with the spring tension above the on-threshold.
@@ -146,6 +157,17 @@ pub(crate) struct EnvSnapshot {
     spring_this_episode: bool,
     hands: HandLoads,
     push: VelocityPush,
+    /// Absent in states saved before training thrusts existed (the fresh generator is kept).
+    #[serde(default)]
+    thrust: Option<RandomThrust>,
+    #[serde(default)]
+    disturb_rng: Option<ChaCha8Rng>,
+    #[serde(default)]
+    spring_offset: Vector3<f64>,
+    #[serde(default)]
+    hand_offset: [Vector3<f64>; 2],
+    #[serde(default)]
+    spring_delay: f64,
     spring_force: Vector3<f64>,
     hand_forces: [Vector3<f64>; 2],
     spring_on_steps: u64,
@@ -242,6 +264,11 @@ impl EnvState {
             spring_this_episode: true,
             hands: HandLoads::new(f.hand_loads, 2, seed(4))?,
             push: VelocityPush::new(f.push, seed(5))?,
+            thrust: RandomThrust::new(f.thrust.clone(), seed(6))?,
+            disturb_rng: ChaCha8Rng::seed_from_u64(seed(7)),
+            spring_offset: Vector3::zeros(),
+            hand_offset: [Vector3::zeros(); 2],
+            spring_delay: 0.0,
             spring_force: Vector3::zeros(),
             hand_forces: [Vector3::zeros(); 2],
             spring_on_steps: 0,
@@ -355,6 +382,11 @@ impl EnvState {
             spring_this_episode: self.spring_this_episode,
             hands: self.hands.clone(),
             push: self.push.clone(),
+            thrust: Some(self.thrust.clone()),
+            disturb_rng: Some(self.disturb_rng.clone()),
+            spring_offset: self.spring_offset,
+            hand_offset: self.hand_offset,
+            spring_delay: self.spring_delay,
             spring_force: self.spring_force,
             hand_forces: self.hand_forces,
             spring_on_steps: self.spring_on_steps,
@@ -430,6 +462,15 @@ impl EnvState {
         self.spring_this_episode = s.spring_this_episode;
         self.hands = s.hands;
         self.push = s.push;
+        if let Some(t) = s.thrust {
+            self.thrust = t;
+        }
+        if let Some(r) = s.disturb_rng {
+            self.disturb_rng = r;
+        }
+        self.spring_offset = s.spring_offset;
+        self.hand_offset = s.hand_offset;
+        self.spring_delay = s.spring_delay;
         self.spring_force = s.spring_force;
         self.hand_forces = s.hand_forces;
         self.spring_on_steps = s.spring_on_steps;
@@ -573,7 +614,17 @@ impl EnvState {
         self.hands.reset();
         self.activation.reset();
         self.push.reset();
-        let start = Vector3::new(0.0, 0.0, lay.base_height);
+        self.thrust.reset();
+        // Where the spring and the hand loads act, and when the spring may first engage, are drawn from a
+        // stream of their own.
+        let fs = &cfg.forces;
+        self.spring_offset = fs.spring_offset.sample(&mut self.disturb_rng);
+        self.hand_offset = [
+            fs.hand_offset.sample(&mut self.disturb_rng),
+            fs.hand_offset.sample(&mut self.disturb_rng),
+        ];
+        self.spring_delay = uniform(&mut self.disturb_rng, fs.spring_start_delay_s);
+        let start = Vector3::new(0.0, 0.0, lay.base_height) + self.spring_offset;
         if let Ok(s) = self.sampler.sample(start, level) {
             self.schedule = s;
         }
@@ -598,22 +649,33 @@ impl EnvState {
         self.sd.clear_external_wrenches();
         let imu = readout::imu(&self.sm, &self.sd);
         let pelvis = frame_state(&self.sd, lay.pelvis, &hafo_dynamics::SE3::identity());
-        // Pelvis spring-damper on its suspension schedule, gated on/off. A finished schedule, and every
-        // re-engagement of the gate, draws a new schedule whose anchor starts at the current pelvis, so a robot
-        // that moved while the spring was off is never yanked back to an old anchor.
+        // Pelvis spring-damper on its suspension schedule, gated on/off, attached at this episode's point. A
+        // finished schedule, and every re-engagement of the gate, draws a new schedule whose anchor starts at
+        // the current attachment point, so a robot that moved while the spring was off is never yanked back to
+        // an old anchor. Before the episode's start delay the gate stays off.
         self.spring_force = Vector3::zeros();
         let mut pelvis_wrench = Wrench::zero(pelvis.position);
         if f.spring_enabled && self.spring_this_episode {
-            let gain = self.activation.step(dt)?;
+            let attach = frame_state(
+                &self.sd,
+                lay.pelvis,
+                &hafo_dynamics::SE3::from_translation(self.spring_offset),
+            );
+            let gate = self.activation.step(dt)?;
+            let gain = if self.time < self.spring_delay {
+                0.0
+            } else {
+                gate
+            };
             let engaged = gain > 0.0 && !self.spring_gate_on;
             self.spring_gate_on = gain > 0.0;
             if engaged || self.schedule_t > self.schedule.total_duration() {
-                self.schedule = self.sampler.sample(pelvis.position, self.level)?;
+                self.schedule = self.sampler.sample(attach.position, self.level)?;
                 self.schedule_t = 0.0;
             }
             let target = self.schedule.at(self.schedule_t)?;
             self.schedule_t += dt;
-            let out = self.spring.evaluate(&pelvis, &target)?;
+            let out = self.spring.evaluate(&attach, &target)?;
             let strength = if f.spring_scales_with_level {
                 self.level
             } else {
@@ -628,7 +690,15 @@ impl EnvState {
                 pelvis_wrench = w.shifted_to(pelvis.position);
             }
         }
-        // An evaluation thrust adds to the spring on the pelvis.
+        // Training thrust pulses and an evaluation thrust add to the spring on the pelvis.
+        if f.thrust_enabled {
+            let w = self.thrust.step(dt, self.level, &pelvis)?;
+            if w.force.norm() > 0.0 {
+                let w = w.shifted_to(pelvis.position);
+                pelvis_wrench.force += w.force;
+                pelvis_wrench.torque += w.torque;
+            }
+        }
         if let Some(thrust) = &self.scenario.thrust {
             pelvis_wrench.force += Vector3::from(thrust.at(self.time));
         }
@@ -645,7 +715,12 @@ impl EnvState {
         let scenario_hands = self.scenario.hand_forces != [[0.0; 3]; 2];
         if f.hand_loads_enabled || scenario_hands {
             let states: [BodyState; 2] = std::array::from_fn(|side| {
-                frame_state(&self.sd, lay.hand_body[side], &lay.hand_placement[side])
+                let at = hafo_dynamics::SE3::from_translation(self.hand_offset[side]);
+                frame_state(
+                    &self.sd,
+                    lay.hand_body[side],
+                    &lay.hand_placement[side].compose(&at),
+                )
             });
             let scenario_forces = self.scenario.hand_forces_at(self.time);
             let mut hand_wrench: [Wrench; 2] = std::array::from_fn(|side| {
