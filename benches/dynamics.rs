@@ -1,5 +1,5 @@
 //! Rigid-body algorithm benchmarks on the Unitree G1 29-DoF with a free-flyer root (nq 36, nv 35), on
-//! seeded random states (the Pinocchio anchors in `../shared/reference/anchors.md` use the same robot).
+//! seeded random states (the Pinocchio anchors in `docs/benchmarks.md` use the same robot).
 //!
 //! `cargo bench --bench dynamics -- --warm-up-time 1 --measurement-time 3`
 

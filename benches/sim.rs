@@ -3,7 +3,7 @@
 //! step —, PGS alone, Clarabel) on the same G1 program, warm (from its solution) and cold (from zero).
 //!
 //! MuJoCo 4.0.1's `mj_step` on the same case (8 foot spheres, nothing else colliding) takes 25-29 µs on
-//! this machine kind (`../shared/reference/anchors.md`).
+//! this machine kind (the MuJoCo and Pinocchio figures quoted in `docs/benchmarks.md`).
 
 use std::sync::Arc;
 

@@ -1,4 +1,4 @@
-//! The G1 against MuJoCo's behaviour (`../shared/reference/anchors.md`): it falls with the comparison
+//! The G1 against MuJoCo's behaviour (the MuJoCo fall times quoted in `docs/contact.md`): it falls with the comparison
 //! gains and stands with kp × 10, kd × √10.
 
 mod sim_support;

@@ -1,4 +1,4 @@
-//! Pinocchio reference files (`../shared/reference/*_pinocchio.json`): reading them, and comparing a model's
+//! Pinocchio reference files (`*_pinocchio.json`, as in `hafo-robots/tests/data`): reading them, and comparing a model's
 //! dynamics with them quantity by quantity.
 //!
 //! A file holds a robot's joint order (`joint_names` with `joint_idx_q` / `joint_idx_v`) and samples of

@@ -29,7 +29,7 @@ impl PdGains {
 pub enum GainSet {
     /// The gains of the RL training set-up (G1: FALCON's; H1-2: unitree_rl_gym's where published).
     Rl,
-    /// The gains of the MuJoCo comparison runs (issue 3 and `../shared/reference/anchors.md`).
+    /// The gains of the MuJoCo comparison runs (`docs/contact.md`).
     MujocoComparison,
 }
 

@@ -8,8 +8,8 @@ use super::npy::{read_npz, NpyArray, NpyData};
 use super::MotionError;
 
 /// Joint columns of Unitree's LAFAN1-retargeting CSV for the G1 (columns 8 to 36, after the root position and
-/// the root quaternion): the G1 29-DoF joints in URDF order (`../shared/robots/README.md`, which is also
-/// `hafo_robots::g1_29dof()`'s joint order).
+/// the root quaternion): the G1 29-DoF joints in the order of Unitree's URDF, which is also
+/// `hafo_robots::g1_29dof()`'s joint order.
 pub const LAFAN_G1_JOINTS: [&str; 29] = [
     "left_hip_pitch_joint",
     "left_hip_roll_joint",

@@ -1,4 +1,4 @@
-//! Contact simulation and time stepping (issue 3).
+//! Contact simulation and time stepping.
 //!
 //! Build a [`SimModel`] from a [`Model`](crate::Model), an [`Environment`] and a [`SimConfig`]; create one
 //! [`SimData`] per environment; set PD commands in `SimData::pd` and external wrenches with
