@@ -206,3 +206,29 @@ fn thrusts_and_offsets_resume_exactly() {
         assert_eq!(a.robot_state(1).unwrap(), b.robot_state(1).unwrap());
     }
 }
+
+#[test]
+fn configuration_files_without_the_disturbances_mean_none() {
+    // A configuration written before these settings existed (as the first shipped policy's): read back, it
+    // trains and runs as it did, without thrust pulses, offsets or a start delay.
+    let mut old = serde_json::to_value(HafoEnvConfig::default()).unwrap();
+    let forces = old["forces"].as_object_mut().unwrap();
+    for key in [
+        "thrust_enabled",
+        "thrust",
+        "spring_offset",
+        "hand_offset",
+        "spring_start_delay_s",
+    ] {
+        assert!(forces.remove(key).is_some(), "{key}");
+    }
+    let cfg: HafoEnvConfig = serde_json::from_value(old).unwrap();
+    assert!(!cfg.forces.thrust_enabled);
+    assert_eq!(cfg.forces.spring_offset, OffsetBox::ZERO);
+    assert_eq!(cfg.forces.hand_offset, OffsetBox::ZERO);
+    assert_eq!(cfg.forces.spring_start_delay_s, (0.0, 0.0));
+    // A configuration written now names them and reads back unchanged.
+    let now = HafoEnvConfig::default();
+    let back: HafoEnvConfig = serde_json::from_str(&serde_json::to_string(&now).unwrap()).unwrap();
+    assert_eq!(back, now);
+}

@@ -1,5 +1,5 @@
 //! Serde configuration of [`HafoG1Env`](super::HafoG1Env). Defaults are the paper's and FALCON's values
-//! (`../shared/notes/rl_reference.md` §2-§5, §10); where neither publishes a number the default is ours and
+//! (their published configurations, as `docs/reproducing.md` lists them); where neither publishes a number the default is ours and
 //! says so.
 
 use hafo_forces::{
@@ -370,20 +370,26 @@ pub struct ForceSetup {
     /// Force curriculum (FALCON: start 0.1, +0.02 above 210 steps, −0.02 below 200).
     pub curriculum: CurriculumConfig,
     /// Apply random thrust pulses at the pelvis besides the velocity pushes (the paper trains with
-    /// "high-frequency random pushing" and tests 250 N for 0.2 s in its Fig. 3e-f).
+    /// "high-frequency random pushing" and tests 250 N for 0.2 s in its Fig. 3e-f). Off when a configuration
+    /// file does not name it (files written before it existed trained without).
+    #[serde(default)]
     pub thrust_enabled: bool,
     /// Thrust pulses: horizontal, one of 8 directions in the heading frame, magnitude scaled by the level.
     /// Default (ours; the paper gives no training distribution): a pulse every U(4, 8) s lasting 0.2, 0.4,
     /// 0.6, 0.8 or 1 s, of U(0, 250) N cut to an impulse of 50 N·s (the paper's 250 N × 0.2 s).
     pub thrust: RandomThrustConfig,
     /// Box of the spring's attachment point in pelvis coordinates (m), drawn per episode (the paper
-    /// randomises the application point without bounds; these are ours): x, y ±5 cm, z 0 to +10 cm.
+    /// randomises the application point without bounds; these are ours): x, y ±5 cm, z 0 to +10 cm. The
+    /// pelvis origin when a configuration file does not name it.
+    #[serde(default = "OffsetBox::zero")]
     pub spring_offset: OffsetBox,
     /// Box of the hand loads' application point in each rubber-hand frame (m), drawn per episode and hand
-    /// (ours): ±2 cm on each axis.
+    /// (ours): ±2 cm on each axis. The frame's origin when a configuration file does not name it.
+    #[serde(default = "OffsetBox::zero")]
     pub hand_offset: OffsetBox,
     /// Range of the delay before the spring can engage in an episode (s), drawn per episode, so not every
-    /// episode starts on the spring (ours): U(0, 3).
+    /// episode starts on the spring (ours): U(0, 3). None when a configuration file does not name it.
+    #[serde(default)]
     pub spring_start_delay_s: (f64, f64),
 }
 
@@ -404,6 +410,12 @@ impl OffsetBox {
         min: [0.0; 3],
         max: [0.0; 3],
     };
+
+    /// [`OffsetBox::ZERO`] (for serde defaults).
+    #[must_use]
+    pub fn zero() -> Self {
+        Self::ZERO
+    }
 
     /// The box `[-h, h]` on every axis.
     #[must_use]

@@ -1,0 +1,176 @@
+//! Where a policy falls under its own training conditions. The evaluation protocols switch the training
+//! disturbances off; this runs the policy in the environment configuration it was trained with (its
+//! `env_config.json`: spring-damper schedule and gate, hand loads, velocity pushes, thrust pulses, domain
+//! randomisation, training commands and reset), at a fixed force level and α, once as trained and once with
+//! each part taken away, and prints the fraction of episodes that fell and when:
+//!
+//! `cargo run --release --example training_falls -- [--policy runs/train_g1/policy.json] [--level L]
+//! [--alpha A] [--envs N] [--seconds T] [--seed S] [--threads K]`
+//!
+//! Without `--policy` the shipped policy is run. Defaults: level 1, α 1, 64 episodes of 10 s per case. Each case
+//! uses the same seeds, so the cases differ only in what was taken away. Output: one line per case,
+//! `training_falls case fell=F fall_time_s=mean±std episodes=N`.
+
+use std::path::PathBuf;
+
+use hafo::env::HafoEnvConfig;
+use hafo::eval::{run_episodes, CaseResult, EvalConfig, ExportedPolicy};
+use hafo::forces::{CurriculumConfig, CurriculumRule};
+
+/// The policy shipped with the repository.
+const SHIPPED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/policies/g1_hafo/policy.json");
+
+struct Args {
+    policy: PathBuf,
+    level: f64,
+    alpha: f64,
+    envs: usize,
+    seconds: f64,
+    seed: u64,
+    threads: usize,
+}
+
+fn parse_args(argv: &[String]) -> Result<Args, String> {
+    let mut a = Args {
+        policy: PathBuf::from(SHIPPED),
+        level: 1.0,
+        alpha: 1.0,
+        envs: 64,
+        seconds: 10.0,
+        seed: 1,
+        threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    let mut it = argv.iter();
+    while let Some(flag) = it.next() {
+        let value = it
+            .next()
+            .ok_or_else(|| format!("{flag} needs a value"))?
+            .clone();
+        let int = |v: &str| v.parse::<u64>().map_err(|e| format!("{flag} {v}: {e}"));
+        let float = |v: &str| v.parse::<f64>().map_err(|e| format!("{flag} {v}: {e}"));
+        match flag.as_str() {
+            "--policy" => a.policy = PathBuf::from(value),
+            "--level" => a.level = float(&value)?,
+            "--alpha" => a.alpha = float(&value)?,
+            "--envs" => a.envs = int(&value)? as usize,
+            "--seconds" => a.seconds = float(&value)?,
+            "--seed" => a.seed = int(&value)?,
+            "--threads" => a.threads = int(&value)? as usize,
+            other => {
+                return Err(format!(
+                    "unknown flag {other} (use --policy --level --alpha --envs --seconds --seed --threads)"
+                ))
+            }
+        }
+    }
+    if !(0.0..=1.0).contains(&a.level) {
+        return Err(format!("--level {}: need a number in [0, 1]", a.level));
+    }
+    if !(0.0..=1.0).contains(&a.alpha) {
+        return Err(format!("--alpha {}: need a number in [0, 1]", a.alpha));
+    }
+    if a.envs == 0 || a.threads == 0 {
+        return Err("--envs and --threads must be at least 1".into());
+    }
+    if !(a.seconds.is_finite() && a.seconds > 0.0) {
+        return Err(format!("--seconds {}: need a finite number > 0", a.seconds));
+    }
+    Ok(a)
+}
+
+/// The cases: a name and what each takes away from the training configuration.
+fn cases() -> Vec<(&'static str, fn(&mut HafoEnvConfig))> {
+    vec![
+        ("as_trained", |_| {}),
+        ("no_spring", |e| e.forces.spring_enabled = false),
+        ("spring_every_episode", |e| {
+            e.forces.spring_episode_probability = 1.0;
+        }),
+        ("no_hand_loads", |e| e.forces.hand_loads_enabled = false),
+        ("no_velocity_pushes", |e| e.forces.push_enabled = false),
+        ("no_thrust_pulses", |e| e.forces.thrust_enabled = false),
+        ("no_randomisation", |e| e.randomization.enabled = false),
+        ("standing_commands", |e| e.commands.stand_probability = 1.0),
+        ("still_reset", |e| {
+            e.reset.lower_dof_scale = (1.0, 1.0);
+            e.reset.root_velocity = 0.0;
+        }),
+        ("no_forces", |e| {
+            e.forces.spring_enabled = false;
+            e.forces.hand_loads_enabled = false;
+            e.forces.push_enabled = false;
+            e.forces.thrust_enabled = false;
+        }),
+    ]
+}
+
+fn main() -> std::process::ExitCode {
+    match run() {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("training_falls: {e}");
+            std::process::ExitCode::from(2)
+        }
+    }
+}
+
+fn run() -> Result<(), Box<dyn std::error::Error>> {
+    let argv: Vec<String> = std::env::args().skip(1).collect();
+    let args = parse_args(&argv)?;
+    let env_file = args.policy.with_file_name("env_config.json");
+    let bad = |e: String| {
+        format!(
+            "--policy {}: its environment configuration {}: {e}",
+            args.policy.display(),
+            env_file.display()
+        )
+    };
+    let text = std::fs::read_to_string(&env_file).map_err(|e| bad(e.to_string()))?;
+    let trained: HafoEnvConfig = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
+    let mut policy = ExportedPolicy::load(&args.policy)
+        .map_err(|e| format!("--policy {}: {e}", args.policy.display()))?;
+    println!("# policy: {}", args.policy.display());
+    println!(
+        "# training conditions of {} at force level {} and α {}, {} episodes of {} s per case",
+        env_file.display(),
+        args.level,
+        args.alpha,
+        args.envs,
+        args.seconds
+    );
+    let cfg = EvalConfig {
+        num_envs: args.envs,
+        seconds: args.seconds,
+        seed: args.seed,
+        threads: args.threads,
+        alpha: args.alpha,
+        // Falls count from the first step; the tracking metrics this skips are not printed.
+        settle_s: 0.0,
+        env: trained.clone(),
+        ..EvalConfig::default()
+    };
+    let scenarios = vec![hafo::env::Scenario::default(); args.envs];
+    for (name, take_away) in cases() {
+        let level = args.level;
+        let setup = |e: &mut HafoEnvConfig| {
+            // The evaluation set-up switched these off: back to the training's, at a fixed level.
+            e.forces = trained.forces.clone();
+            e.forces.curriculum = CurriculumConfig {
+                initial_level: level,
+                rule: CurriculumRule::Fixed,
+            };
+            e.randomization = trained.randomization;
+            e.reference.static_probability = trained.reference.static_probability;
+            take_away(e);
+        };
+        let r = CaseResult::of(run_episodes(&mut policy, &cfg, &scenarios, setup)?);
+        println!(
+            "training_falls {name} fell={:.2} fall_time_s={:.2}±{:.2} episodes={}",
+            r.fall_fraction,
+            r.fall_time.mean,
+            r.fall_time.std,
+            r.episodes.len()
+        );
+    }
+    Ok(())
+}
