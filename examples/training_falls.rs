@@ -78,8 +78,11 @@ fn parse_args(argv: &[String]) -> Result<Args, String> {
     Ok(a)
 }
 
+/// What a case takes away from the training configuration.
+type TakeAway = fn(&mut HafoEnvConfig);
+
 /// The cases: a name and what each takes away from the training configuration.
-fn cases() -> Vec<(&'static str, fn(&mut HafoEnvConfig))> {
+fn cases() -> Vec<(&'static str, TakeAway)> {
     vec![
         ("as_trained", |_| {}),
         ("no_spring", |e| e.forces.spring_enabled = false),

@@ -157,6 +157,14 @@ fn training_defaults_randomise_and_evaluation_does_not() {
     assert_eq!(eval.spring_start_delay_s, (0.0, 0.0));
 }
 
+/// The error building an environment from `cfg` (which must fail: `why`).
+fn error_of(cfg: HafoEnvConfig, why: &str) -> hafo::HafoError {
+    match hafo::env::HafoG1Env::new(cfg) {
+        Ok(_) => panic!("accepted {why}"),
+        Err(e) => e,
+    }
+}
+
 #[test]
 fn bad_disturbance_settings_are_errors_naming_the_field() {
     let mut cfg = quiet(1);
@@ -164,19 +172,15 @@ fn bad_disturbance_settings_are_errors_naming_the_field() {
         min: [0.1, 0.0, 0.0],
         max: [0.0, 0.0, 0.0],
     };
-    let e = hafo::env::HafoG1Env::new(cfg)
-        .err()
-        .expect("an inverted box");
+    let e = error_of(cfg, "an inverted box");
     assert!(e.to_string().contains("forces.spring_offset"), "{e}");
     let mut cfg = quiet(1);
     cfg.forces.hand_offset = OffsetBox::symmetric(f64::NAN);
-    let e = hafo::env::HafoG1Env::new(cfg).err().expect("a NaN box");
+    let e = error_of(cfg, "a NaN box");
     assert!(e.to_string().contains("forces.hand_offset"), "{e}");
     let mut cfg = quiet(1);
     cfg.forces.spring_start_delay_s = (-1.0, 0.0);
-    let e = hafo::env::HafoG1Env::new(cfg)
-        .err()
-        .expect("a negative delay");
+    let e = error_of(cfg, "a negative delay");
     assert!(e.to_string().contains("spring_start_delay"), "{e}");
     let mut cfg = quiet(1);
     cfg.forces.thrust.max_impulse_ns = Some(0.0);
