@@ -60,6 +60,21 @@ pub enum PpoError {
         /// What is wrong.
         reason: String,
     },
+    /// A checkpoint was written by a run with another label (e.g. another training variant) than the runner
+    /// loading it ([`crate::RunnerConfig::labels`]).
+    #[error(
+        "checkpoint {path} was written by a run with {key} = {saved}, this run has {key} = {configured}"
+    )]
+    CheckpointMismatch {
+        /// The checkpoint file.
+        path: String,
+        /// The label that differs.
+        key: String,
+        /// Its value in the checkpoint (`none` when absent).
+        saved: String,
+        /// Its value in this runner's configuration (`none` when absent).
+        configured: String,
+    },
     /// An I/O error with the path it happened on.
     #[error("I/O error on {path}: {source}")]
     Io {

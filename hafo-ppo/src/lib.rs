@@ -45,6 +45,7 @@ pub mod adamw;
 pub mod env;
 pub mod envs;
 pub mod error;
+mod export;
 pub mod gae;
 mod kernels;
 pub mod loss;

@@ -45,6 +45,11 @@ pub struct OnnxOptions {
     pub output_name: String,
     /// Extra metadata entries (key, value), e.g. the environment configuration.
     pub metadata: Vec<(String, String)>,
+    /// The names of a wider joint action the joint model writes (`None`: the export's own action): a policy
+    /// trained for part of a robot's actions (HAFO's lower-body-only baselines) then outputs
+    /// `[N, names.len()]`, each of its actions at the position of its name (`action_names` of the layout) and
+    /// 0 elsewhere, through a constant 0/1 selection matrix (`MatMul`). Per-agent models are not widened.
+    pub pad_actions: Option<Vec<String>>,
 }
 
 impl Default for OnnxOptions {
@@ -54,6 +59,7 @@ impl Default for OnnxOptions {
             input_name: "obs".into(),
             output_name: "actions".into(),
             metadata: Vec::new(),
+            pad_actions: None,
         }
     }
 }
@@ -348,12 +354,40 @@ pub fn encode_model(
         next += d;
         out_dim += d as usize;
     }
+    // Metadata names of the output's actions, and where a padded output puts the export's actions.
+    let start = chosen[0]["action_start"].as_u64().unwrap_or(0) as usize;
+    let own_names: Vec<String> = layout["action_names"]
+        .as_array()
+        .map(|v| {
+            v.iter()
+                .skip(start)
+                .take(out_dim)
+                .map(|s| s.as_str().unwrap_or_default().to_string())
+                .collect()
+        })
+        .unwrap_or_default();
+    // Padding to the export's own action changes nothing and is left out of the graph.
+    let padding = match (&opts.pad_actions, agent) {
+        (Some(full), None) => {
+            let columns = padding_columns(&own_names, out_dim, full)?;
+            let identity =
+                full.len() == out_dim && columns.iter().enumerate().all(|(k, &c)| k == c);
+            (!identity).then_some((full, columns))
+        }
+        _ => None,
+    };
     let mut g = Graph::default();
     let mut outs = Vec::new();
+    // The joint action before any padding.
+    let joint = if padding.is_some() {
+        "policy_actions".to_string()
+    } else {
+        opts.output_name.clone()
+    };
     for a in &chosen {
         let name = a["name"].as_str().unwrap_or("agent").to_string();
         let out = if chosen.len() == 1 {
-            opts.output_name.clone()
+            joint.clone()
         } else {
             format!("{name}.mean")
         };
@@ -366,10 +400,30 @@ pub fn encode_model(
             "Concat",
             "concat_actions",
             &refs,
-            &[&opts.output_name],
+            &[&joint],
             &[("axis", Attr::Int(1))],
         ));
     }
+    let (out_width, names) = match padding {
+        Some((full, columns)) => {
+            // actions = policy_actions · S with S[k, columns[k]] = 1: exact copies and exact zeros.
+            let mut select = vec![0.0f32; out_dim * full.len()];
+            for (k, &c) in columns.iter().enumerate() {
+                select[k * full.len() + c] = 1.0;
+            }
+            g.inits
+                .push(tensor("pad_selection", &[out_dim, full.len()], &select));
+            g.nodes.push(node(
+                "MatMul",
+                "pad_actions",
+                &[&joint, "pad_selection"],
+                &[&opts.output_name],
+                &[],
+            ));
+            (full.len(), full.clone())
+        }
+        None => (out_dim, own_names),
+    };
     let mut graph = Vec::new();
     for n in &g.nodes {
         bytes_field(&mut graph, 1, n);
@@ -379,19 +433,8 @@ pub fn encode_model(
         bytes_field(&mut graph, 5, t);
     }
     bytes_field(&mut graph, 11, &value_info(&opts.input_name, obs_dim));
-    bytes_field(&mut graph, 12, &value_info(&opts.output_name, out_dim));
+    bytes_field(&mut graph, 12, &value_info(&opts.output_name, out_width));
     // Metadata.
-    let start = chosen[0]["action_start"].as_u64().unwrap_or(0) as usize;
-    let names: Vec<String> = layout["action_names"]
-        .as_array()
-        .map(|v| {
-            v.iter()
-                .skip(start)
-                .take(out_dim)
-                .map(|s| s.as_str().unwrap_or_default().to_string())
-                .collect()
-        })
-        .unwrap_or_default();
     let slices: Vec<serde_json::Value> = chosen
         .iter()
         .map(|a| {
@@ -436,6 +479,34 @@ pub fn encode_model(
         bytes_field(&mut model, 14, &e);
     }
     Ok(model)
+}
+
+/// Column of each of the export's `out_dim` actions (named `own`) in the wider action `full`.
+fn padding_columns(
+    own: &[String],
+    out_dim: usize,
+    full: &[String],
+) -> Result<Vec<usize>, PpoError> {
+    if own.len() != out_dim {
+        return Err(bad(format!(
+            "padding the actions needs a name for each of the {out_dim} actions, the layout has {}",
+            own.len()
+        )));
+    }
+    let mut columns = Vec::with_capacity(out_dim);
+    for name in own {
+        let c = full.iter().position(|f| f == name).ok_or_else(|| {
+            bad(format!(
+                "action {name:?} is not among the {} padded action names",
+                full.len()
+            ))
+        })?;
+        if columns.contains(&c) {
+            return Err(bad(format!("action {name:?} appears twice")));
+        }
+        columns.push(c);
+    }
+    Ok(columns)
 }
 
 /// Reads an export (`policy.safetensors` + `policy.json`) and writes its ONNX model(s): `out` holds the joint
