@@ -41,6 +41,9 @@ pub struct HafoEnvConfig {
     pub effort_scale: f64,
     /// Nominal pelvis height for the base-height reward (m). legged_gym G1: 0.78.
     pub base_height_target: f64,
+    /// Which agents act: HAFO's two, or only the lower body with the arms open-loop on their reference (the
+    /// lower-body-only baselines of `crate::variant`).
+    pub agents: Agents,
     /// Progressive imitation (the α ramp of the upper reference).
     pub imitation: ImitationConfig,
     /// Random arm reference trajectories (the built-in sinusoids; also the limit margin and the static-pose
@@ -70,6 +73,30 @@ pub struct HafoEnvConfig {
     pub solver: SolverBudget,
     /// What a NaN or infinite action does.
     pub non_finite_actions: NonFiniteActions,
+}
+
+/// The agents of [`HafoG1Env`](super::HafoG1Env) (its [`EnvSpec`](hafo_ppo::EnvSpec)).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Agents {
+    /// HAFO's dual agents: `lower_body` (15 actions: legs and waist) and `upper_body` (14 actions: the arms'
+    /// bounded residual around the reference).
+    #[default]
+    LowerAndUpper,
+    /// Only `lower_body` (15 actions). The environment pads the arms' residual with zeros, so the arm targets
+    /// are the reference `ref_α` itself: the arms follow it open-loop.
+    LowerOnly,
+}
+
+impl Agents {
+    /// Width of the joint action the environment takes: 29, or 15 for [`Agents::LowerOnly`].
+    #[must_use]
+    pub fn num_actions(self) -> usize {
+        match self {
+            Self::LowerAndUpper => super::NUM_JOINTS,
+            Self::LowerOnly => super::NUM_LOWER,
+        }
+    }
 }
 
 /// What [`HafoG1Env`](super::HafoG1Env) does with a NaN or infinite action entry.
@@ -141,6 +168,7 @@ impl Default for HafoEnvConfig {
             action_clip: 100.0,
             effort_scale: 0.9,
             base_height_target: 0.78,
+            agents: Agents::default(),
             imitation: ImitationConfig::default(),
             reference: ReferenceConfig::default(),
             motions: None,
@@ -249,6 +277,10 @@ pub struct ReferenceConfig {
     pub limit_margin: f64,
     /// Probability that an episode holds one fixed arm pose.
     pub static_probability: f64,
+    /// Every episode's arm reference is the robot's default arm pose, held still, and the arm targets are that
+    /// pose whatever α is (the Upper-Fix-Lower-RL baseline's training; `crate::variant`). Overrides the
+    /// sinusoids and the motion clips. Off by default.
+    pub hold_default_pose: bool,
 }
 
 impl Default for ReferenceConfig {
@@ -260,6 +292,7 @@ impl Default for ReferenceConfig {
             centre_spread: 0.3,
             limit_margin: 0.1,
             static_probability: 0.3,
+            hold_default_pose: false,
         }
     }
 }

@@ -20,6 +20,11 @@
 //! per-environment training-stage level moved at each episode end ([`ImitationConfig`]; a per-episode ramp is the
 //! alternative).
 //!
+//! With [`Agents::LowerOnly`] ([`HafoEnvConfig::agents`], the lower-body-only baselines of [`crate::variant`]) the
+//! spec has the `lower_body` agent alone and the joint action is its 15 entries; the environment pads the arms'
+//! residual with zeros (in a buffer kept for the batch), so the arm targets are `ref_α` and the arms follow the
+//! reference open-loop. The rewards are the lower agent's; observations and episode metrics do not change.
+//!
 //! ## Curricula
 //! Three curricula run during training, each in the environment's saved state: the force level per environment
 //! (hafo-forces), α per environment (above), and FALCON's global reward penalty scale (hafo-rewards'
@@ -62,23 +67,25 @@ pub mod monitor;
 pub mod reference;
 pub mod robot;
 pub mod scenario;
+mod spec;
 mod state;
 
 use std::sync::Arc;
 
 use hafo_forces::{env_seed, ForceCurriculum};
-use hafo_ppo::{AgentSpec, EnvSpec, ObsGroupSpec, StepBuffers, VecEnv};
+use hafo_ppo::{EnvSpec, StepBuffers, VecEnv};
 use hafo_rewards::{PenaltyCurriculum, RewardModel, RewardTerm, TermValues};
 use rayon::prelude::*;
 
 pub use config::{
-    CommandConfig, ForceSetup, HafoEnvConfig, ImitationConfig, ImitationMode, NonFiniteActions,
-    ObsScales, RandomizationConfig, ReferenceConfig, ResetConfig, SolverBudget, TerminationConfig,
-    SPRING_ON_THRESHOLD_N,
+    Agents, CommandConfig, ForceSetup, HafoEnvConfig, ImitationConfig, ImitationMode,
+    NonFiniteActions, ObsScales, RandomizationConfig, ReferenceConfig, ResetConfig, SolverBudget,
+    TerminationConfig, SPRING_ON_THRESHOLD_N,
 };
 pub use monitor::ContactExtremes;
 pub use robot::{RobotLayout, NUM_JOINTS, NUM_LOWER, NUM_UPPER};
 pub use scenario::{Scenario, Thrust};
+pub use spec::joint_action_names;
 
 use crate::error::HafoError;
 use crate::motion::{ArmSpec, ClipCursor, MotionLibrary};
@@ -182,6 +189,9 @@ pub struct HafoG1Env {
     /// The arm-motion library (shared, immutable), when [`HafoEnvConfig::motions`] is set.
     motions: Option<Arc<MotionLibrary>>,
     pool: Option<rayon::ThreadPool>,
+    /// `[num_envs × 29]` joint actions of an [`Agents::LowerOnly`] batch: the lower-body agent's 15 per
+    /// environment, then 14 zeros for the arms' residual (empty with both agents).
+    padded_actions: Vec<f32>,
     sim_errors: u64,
     last_failure: Option<String>,
     first_reset: bool,
@@ -195,44 +205,6 @@ impl std::fmt::Debug for HafoG1Env {
             .field("sim_errors", &self.sim_errors)
             .finish_non_exhaustive()
     }
-}
-
-fn feature_names(critic: bool) -> Vec<String> {
-    let mut v = Vec::new();
-    for a in ["x", "y", "z"] {
-        v.push(format!("base_ang_vel_{a}"));
-    }
-    for a in ["x", "y", "z"] {
-        v.push(format!("projected_gravity_{a}"));
-    }
-    for c in ["cmd_vx", "cmd_vy", "cmd_yaw_rate", "cmd_stand"] {
-        v.push(c.into());
-    }
-    for i in 0..NUM_UPPER {
-        v.push(format!("upper_ref_{i}"));
-    }
-    for i in 0..NUM_JOINTS {
-        v.push(format!("dof_pos_{i}"));
-    }
-    for i in 0..NUM_JOINTS {
-        v.push(format!("dof_vel_{i}"));
-    }
-    for i in 0..NUM_JOINTS {
-        v.push(format!("last_action_{i}"));
-    }
-    if critic {
-        for g in [
-            "base_lin_vel",
-            "spring_force",
-            "left_hand_force",
-            "right_hand_force",
-        ] {
-            for a in ["x", "y", "z"] {
-                v.push(format!("{g}_{a}"));
-            }
-        }
-    }
-    v
 }
 
 impl HafoG1Env {
@@ -285,43 +257,13 @@ impl HafoG1Env {
         } else {
             None
         };
-        let mut action_names = layout.names.clone();
-        action_names
-            .iter_mut()
-            .for_each(|s| *s = s.trim_end_matches("_joint").to_string());
-        let spec = EnvSpec {
-            num_envs: n,
-            obs_groups: vec![
-                ObsGroupSpec {
-                    name: "actor".into(),
-                    dim: ACTOR_OBS_DIM,
-                    feature_names: feature_names(false),
-                },
-                ObsGroupSpec {
-                    name: "critic".into(),
-                    dim: CRITIC_OBS_DIM,
-                    feature_names: feature_names(true),
-                },
-            ],
-            agents: vec![
-                AgentSpec {
-                    name: "lower_body".into(),
-                    actor_obs: 0,
-                    critic_obs: 1,
-                    action_start: 0,
-                    action_dim: NUM_LOWER,
-                },
-                AgentSpec {
-                    name: "upper_body".into(),
-                    actor_obs: 0,
-                    critic_obs: 1,
-                    action_start: NUM_LOWER,
-                    action_dim: NUM_UPPER,
-                },
-            ],
-            num_actions: NUM_JOINTS,
-            action_names,
-            episode_metrics: episode_metric_names(),
+        let spec = spec::env_spec(n, &layout.names, cfg.agents);
+        // The joint actions of a lower-only batch, the arms' residual padded with zeros (only the lower entries
+        // are ever written).
+        let padded_actions = if cfg.agents == Agents::LowerOnly {
+            vec![0.0; n * NUM_JOINTS]
+        } else {
+            Vec::new()
         };
         Ok(Self {
             cfg,
@@ -335,6 +277,7 @@ impl HafoG1Env {
             envs,
             motions,
             pool,
+            padded_actions,
             sim_errors: 0,
             last_failure: None,
             first_reset: true,
@@ -580,7 +523,7 @@ impl HafoG1Env {
         let ok = out.obs.len() == 2
             && out.obs[0].len() == n * ACTOR_OBS_DIM
             && out.obs[1].len() == n * CRITIC_OBS_DIM
-            && out.rewards.len() == 2
+            && out.rewards.len() == self.spec.agents.len()
             && out.rewards.iter().all(|r| r.len() == n)
             && out.dones.len() == n
             && out.time_outs.len() == n
@@ -704,13 +647,27 @@ impl VecEnv for HafoG1Env {
     fn step(&mut self, actions: &[f32], out: &mut StepBuffers) -> Result<(), HafoError> {
         self.check_buffers(out)?;
         let n = self.envs.len();
-        if actions.len() != n * NUM_JOINTS {
+        let width = self.spec.num_actions;
+        if actions.len() != n * width {
             return Err(HafoError::BadLength {
                 what: "actions",
                 got: actions.len(),
-                expected: n * NUM_JOINTS,
+                expected: n * width,
             });
         }
+        // Every environment steps on 29 joint actions: a lower-only batch's are padded with the arms' zeros.
+        let actions: &[f32] = if width == NUM_JOINTS {
+            actions
+        } else {
+            for (joint, lower) in self
+                .padded_actions
+                .chunks_exact_mut(NUM_JOINTS)
+                .zip(actions.chunks_exact(width))
+            {
+                joint[..width].copy_from_slice(lower);
+            }
+            &self.padded_actions
+        };
         if let Some((k, &value)) = actions.iter().enumerate().find(|(_, x)| !x.is_finite()) {
             let (env, index) = (k / NUM_JOINTS, k % NUM_JOINTS);
             match self.cfg.non_finite_actions {
@@ -740,7 +697,9 @@ impl VecEnv for HafoG1Env {
         let mut ended = Vec::new();
         for (i, e) in self.envs.iter_mut().enumerate() {
             out.rewards[0][i] = e.last_reward.0 as f32;
-            out.rewards[1][i] = e.last_reward.1 as f32;
+            if let Some(upper) = out.rewards.get_mut(1) {
+                upper[i] = e.last_reward.1 as f32;
+            }
             out.dones[i] = e.done;
             out.time_outs[i] = e.time_out;
             if let Some(msg) = e.failure.take() {

@@ -450,8 +450,9 @@ impl EnvState {
         Ok(())
     }
 
-    /// The arm reference at episode time `t` into `q` (and its velocity into `v`): the episode's clip when a
-    /// motion library is configured, else the sinusoids.
+    /// The arm reference at episode time `t` into `q` (and its velocity into `v`): the default arm pose with
+    /// [`ReferenceConfig::hold_default_pose`](super::ReferenceConfig::hold_default_pose), else the episode's clip
+    /// when a motion library is configured, else the sinusoids.
     fn reference_at(
         &self,
         ctx: &Context,
@@ -459,6 +460,13 @@ impl EnvState {
         q: &mut [f64; NUM_UPPER],
         v: Option<&mut [f64; NUM_UPPER]>,
     ) {
+        if ctx.cfg.reference.hold_default_pose {
+            q.copy_from_slice(&ctx.layout.default[NUM_LOWER..]);
+            if let Some(v) = v {
+                v.fill(0.0);
+            }
+            return;
+        }
         match (&self.clip, ctx.motions) {
             (Some(c), Some(lib)) => {
                 lib.position(c, t, q);
@@ -877,11 +885,15 @@ impl EnvState {
     pub fn observe(&mut self, ctx: &Context) {
         let (cfg, lay) = (ctx.cfg, ctx.layout);
         readout::refresh(&self.sm, &mut self.sd);
-        // ref_α = q₀ + α (q_ref − q₀) with q₀ the measured arm.
+        // ref_α = q₀ + α (q_ref − q₀) with q₀ the measured arm; a held default pose is the target itself.
         let mut ref_q = [0.0; NUM_UPPER];
         self.reference_at(ctx, self.time, &mut ref_q, None);
         self.ref_raw = ref_q;
-        let alpha = self.alpha(ctx);
+        let alpha = if cfg.reference.hold_default_pose {
+            1.0
+        } else {
+            self.alpha(ctx)
+        };
         for k in 0..NUM_UPPER {
             let q0 = self.sd.q[lay.idx_q[NUM_LOWER + k]];
             self.ref_alpha[k] = q0 + alpha * (self.ref_raw[k] - q0);
