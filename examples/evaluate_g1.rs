@@ -10,7 +10,8 @@
 //! `--zero-actions` (every action zero: legs at the default pose, arms open-loop on the reference) added, to
 //! evaluate several side by side. Each policy's environment configuration is read from `env_config.json` beside
 //! it; `--motions PATH` plays arm motions from a file or folder (docs/reproducing.md, "Arm motions") instead of
-//! the motions or sinusoids recorded there. `--hand-ramp S` (default 2, the settling time) is the time over
+//! the motions or sinusoids recorded there. Every training variant (`train_g1 --variant`, recorded in `policy.json`)
+//! is evaluated the same way: a lower-body-only policy's arms follow the reference open-loop. `--hand-ramp S` (default 2, the settling time) is the time over
 //! which the Table 1 hand loads rise from zero; 0 applies them as a step at the reset. Output: one line per case, `protocol case metric=mean±std ...`
 //! (docs/reproducing.md explains the metrics). `--report DIR` also writes `DIR/report.md` (the paper's Tables 1
 //! and 2 and Figure 4 as markdown tables, a column per policy beside the paper's numbers) and its PNG figures,
@@ -214,8 +215,18 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
                     println!("# environment configuration: {}", env_file.display());
                     notes.push(format!("environment configuration: {}", env_file.display()));
                 }
-                println!("# policy: {}", p.display());
-                (Box::new(ExportedPolicy::load(p)?), p.display().to_string())
+                let policy = ExportedPolicy::load(p)?;
+                let v = policy.variant();
+                println!(
+                    "# policy: {} (training variant {v}: the paper's {})",
+                    p.display(),
+                    v.paper_row()
+                );
+                notes.push(format!(
+                    "training variant: {v} (the paper's {})",
+                    v.paper_row()
+                ));
+                (Box::new(policy), p.display().to_string())
             }
             Subject::Zero => {
                 println!("# policy: none (zero actions: default legs, open-loop arms)");

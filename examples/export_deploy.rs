@@ -1,4 +1,5 @@
-//! Writes the deployment files of a `train_g1` export: `policy.onnx` (both agents, normaliser and clip folded in),
+//! Writes the deployment files of a `train_g1` export: `policy.onnx` (every agent, normaliser and clip folded in;
+//! always the 29 joint actions, a lower-body-only variant's padded with the arms' zeros),
 //! one ONNX model per agent, and `deploy.json` (joint order, gains, action and observation layout, bodies; see
 //! `hafo::deploy::DeploySpec`), from `policy.json` and the `env_config.json` beside it.
 //!
@@ -9,6 +10,7 @@
 use std::path::PathBuf;
 
 use hafo::deploy::{export_onnx, DeploySpec};
+use hafo::variant::recorded_variant;
 use hafo::HafoEnvConfig;
 
 fn main() -> std::process::ExitCode {
@@ -53,7 +55,15 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             .into())
         }
     };
-    let deploy = DeploySpec::new(&env)?;
+    // The training variant the export records (none: HAFO).
+    let layout: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(&policy)
+            .map_err(|e| format!("--policy {}: {e}", policy.display()))?,
+    )
+    .map_err(|e| format!("--policy {}: not a policy export: {e}", policy.display()))?;
+    let variant =
+        recorded_variant(&layout).map_err(|e| format!("--policy {}: {e}", policy.display()))?;
+    let deploy = DeploySpec::new(&env, variant)?;
     std::fs::create_dir_all(&out)?;
     deploy.write(&out.join("deploy.json"))?;
     if out != policy.parent().map(PathBuf::from).unwrap_or_default() {

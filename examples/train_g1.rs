@@ -1,10 +1,18 @@
-//! Trains HAFO's two agents (lower body 15 actions, upper body 14) on the G1 environment with hafo-ppo, then
-//! evaluates the exported policy on the paper's Table 1 protocol (hand loads of 10, 30 and 50 N).
+//! Trains HAFO's two agents (lower body 15 actions, upper body 14) on the G1 environment with hafo-ppo, or one of
+//! the paper's baselines (`--variant`), then evaluates the exported policy on the paper's Table 1 protocol (hand
+//! loads of 10, 30 and 50 N).
 //!
 //! `cargo run --release --example train_g1 [-- --preset cpu|paper --minutes M --iterations N --envs N --seed S
 //! --threads K --out DIR --resume CKPT --hidden 256,128,64 --epochs E --mini-batches B --steps T --lr LR
 //! --entropy C[,C_upper] --init-std S[,S_upper] --solver SWEEPS[,TOL] --eval-envs N --no-eval --no-tensorboard
-//! --save-interval K]`
+//! --save-interval K --variant hafo|wo-da|wo-force|upper-fix|upper-ol]`
+//!
+//! `--variant` picks what is trained (`hafo::variant`, docs/reproducing.md "Variants"): HAFO's two agents with
+//! every force (`hafo`, the default), or one of the paper's baselines: the lower-body agent alone with the arms
+//! open-loop on the reference (`wo-da`), both agents without the pelvis spring and the hand loads (`wo-force`),
+//! the lower-body agent trained with the arms held at the default pose (`upper-fix`), or the lower-body agent
+//! with open-loop arms and no spring or hand loads (`upper-ol`). The exports record it (`policy.json`,
+//! `deploy.json`, the ONNX metadata), the checkpoints too: `--resume` needs the checkpoint's variant.
 //!
 //! Defaults: the `cpu` preset (docs/reproducing.md), 60 minutes of wall time, outputs in `runs/train_g1`
 //! (`metrics.csv` and the same metrics as TensorBoard scalars in `events.out.tfevents.*` unless `--no-tensorboard`, checkpoints, `policy.safetensors` + `policy.json`, `policy.onnx` and one ONNX model per
@@ -23,8 +31,9 @@ use std::time::{Duration, Instant};
 
 use hafo::env::HafoG1Env;
 use hafo::eval::{hand_loads, EvalConfig, ExportedPolicy, HandForceDirection, MeanStd};
-use hafo::ppo::{IterationMetrics, Runner, RunnerConfig};
+use hafo::ppo::{IterationMetrics, PpoError, Runner, RunnerConfig};
 use hafo::presets::Preset;
+use hafo::variant::{Variant, VARIANT_LABEL};
 
 /// Command-line options.
 struct Args {
@@ -49,12 +58,13 @@ struct Args {
     tensorboard: bool,
     motions: Option<PathBuf>,
     save_interval: usize,
+    variant: Variant,
 }
 
 const FLAGS: &str =
     "--preset --minutes --iterations --envs --seed --threads --out --resume --hidden --epochs \
                      --mini-batches --steps --lr --entropy --init-std --solver --eval-envs --no-eval --no-tensorboard --motions \
-                     --save-interval";
+                     --save-interval --variant";
 
 /// Parses `--flag value` pairs; unknown flags and bad values are errors.
 fn parse_args() -> Result<Args, String> {
@@ -80,6 +90,7 @@ fn parse_args() -> Result<Args, String> {
         tensorboard: true,
         motions: None,
         save_interval: 50,
+        variant: Variant::Hafo,
     };
     let argv: Vec<String> = std::env::args().skip(1).collect();
     let mut it = argv.iter();
@@ -155,6 +166,9 @@ fn parse_args() -> Result<Args, String> {
             "--eval-envs" => a.eval_envs = int(&value)?,
             "--motions" => a.motions = Some(PathBuf::from(value)),
             "--save-interval" => a.save_interval = int(&value)?,
+            "--variant" => {
+                a.variant = Variant::parse(&value).map_err(|e| format!("--variant: {e}"))?;
+            }
             other => return Err(format!("unknown flag {other} (use {FLAGS})")),
         }
     }
@@ -235,6 +249,8 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     cfg.env.motions = args.motions.clone().map(hafo::motion::MotionConfig::new);
+    // The variant last: it trims the per-agent settings above to its agents.
+    args.variant.apply(&mut cfg);
     cfg.train.tensorboard = args.tensorboard;
     hafo::ppo::tensors::write_atomic(
         &args.out.join("env_config.json"),
@@ -251,13 +267,22 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         log_dir: Some(args.out.clone()),
         save_interval: args.save_interval,
         print_interval: if interactive { 0 } else { 1 },
+        labels: [(VARIANT_LABEL.to_string(), args.variant.name().to_string())].into(),
         ..RunnerConfig::default()
     };
     let mut runner = Runner::new(env, cfg.train.clone(), runner_cfg)?;
     if let Some(ckpt) = &args.resume {
-        let env_restored = runner
-            .load_checkpoint(ckpt)
-            .map_err(|e| format!("--resume {}: {e}", ckpt.display()))?;
+        let env_restored = runner.load_checkpoint(ckpt).map_err(|e| match e {
+            PpoError::CheckpointMismatch {
+                ref key, ref saved, ..
+            } if key == VARIANT_LABEL => {
+                format!(
+                    "--resume {}: {e} (resume it with --variant {saved})",
+                    ckpt.display()
+                )
+            }
+            e => format!("--resume {}: {e}", ckpt.display()),
+        })?;
         println!(
             "resumed from {} at iteration {} (environment state restored: {env_restored})",
             ckpt.display(),
@@ -265,7 +290,10 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         );
     }
     println!(
-        "train_g1: preset {} | {} envs × {} steps | networks {:?} | {} threads | budget {} min{} | out {}",
+        "train_g1: variant {} ({}) | preset {} | {} envs × {} steps | networks {:?} | {} threads | budget {} min{} | \
+         out {}",
+        args.variant,
+        args.variant.paper_row(),
         args.preset.name(),
         envs,
         cfg.train.ppo.num_steps_per_env,
@@ -324,7 +352,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         b.finish();
     }
     // ONNX beside the safetensors export: the joint policy and one model per agent.
-    let deploy = hafo::deploy::DeploySpec::new(&cfg.env)?;
+    let deploy = hafo::deploy::DeploySpec::new(&cfg.env, args.variant)?;
     deploy.write(&args.out.join("deploy.json"))?;
     let onnx = hafo::deploy::export_onnx(
         &args.out.join("policy.json"),
@@ -371,27 +399,32 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             eval.num_envs,
             eval.seconds
         );
-        for (f, r) in hand_loads(
+        // The paper's numbers for the variant's row (its "/" printed as such).
+        let row = hafo::report::PAPER_TABLE1
+            .iter()
+            .find(|r| r.method == args.variant.paper_row());
+        let paper = |cell: Option<&hafo::report::PaperCell>| match cell {
+            Some(Some((mean, _))) => format!("{mean:.2}"),
+            Some(None) => "/".into(),
+            None => "n/a".into(),
+        };
+        for (k, (f, r)) in hand_loads(
             &mut controller,
             &eval,
             &[10.0, 30.0, 50.0],
             HandForceDirection::Down,
-        )? {
+        )?
+        .into_iter()
+        .enumerate()
+        {
             println!(
-                "table1 hand_force_{f}N e_upper_rad={} e_vel={} fell={:.2} (paper HAFO: E_upper {} rad, E_vel {} m/s)",
+                "table1 hand_force_{f}N e_upper_rad={} e_vel={} fell={:.2} (paper {}: E_upper {} rad, E_vel {} m/s)",
                 stat(&r.e_upper),
                 stat(&r.e_vel),
                 r.fall_fraction,
-                match f as u32 {
-                    10 => "0.22",
-                    30 => "0.41",
-                    _ => "0.46",
-                },
-                match f as u32 {
-                    10 => "0.33",
-                    30 => "0.48",
-                    _ => "0.53",
-                },
+                args.variant.paper_row(),
+                paper(row.map(|r| &r.e_upper[k])),
+                paper(row.map(|r| &r.e_vel[k])),
             );
         }
     }

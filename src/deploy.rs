@@ -8,8 +8,9 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::env::{ACTOR_OBS_DIM, CRITIC_OBS_DIM, NUM_JOINTS, OBSERVATION_CLIP};
+use crate::env::{joint_action_names, ACTOR_OBS_DIM, CRITIC_OBS_DIM, NUM_JOINTS, OBSERVATION_CLIP};
 use crate::eval::{Controller, ExportedPolicy};
+use crate::variant::{recorded_variant, Variant, VARIANT_LABEL};
 use crate::HafoError;
 
 fn policy_err(path: &Path, e: impl std::fmt::Display) -> HafoError {
@@ -19,17 +20,25 @@ fn policy_err(path: &Path, e: impl std::fmt::Display) -> HafoError {
     }
 }
 
-/// Writes `policy.onnx` (both agents, the ±100 observation clip and the normaliser folded in) and
+/// Writes `policy.onnx` (every agent, the ±100 observation clip and the normaliser folded in) and
 /// `policy_<agent>.onnx` for the export `policy_json` (`policy.json` beside its `policy.safetensors`) into
-/// `out_dir`, with `metadata` entries added. Returns the paths written.
+/// `out_dir`, with `metadata` entries and the recorded training `variant` added. `policy.onnx` always outputs
+/// the 29 joint actions: a lower-body-only variant's 15 are padded with zeros for the arms' residual (as
+/// [`ExportedPolicy`] does). Returns the paths written.
 ///
 /// # Errors
-/// [`HafoError::Policy`] for an unreadable export or an unwritable folder.
+/// [`HafoError::Policy`] for an unreadable export (or one recording an unknown variant) or an unwritable
+/// folder.
 pub fn export_onnx(
     policy_json: &Path,
     out_dir: &Path,
-    metadata: Vec<(String, String)>,
+    mut metadata: Vec<(String, String)>,
 ) -> Result<Vec<PathBuf>, HafoError> {
+    let text = std::fs::read_to_string(policy_json).map_err(|e| policy_err(policy_json, e))?;
+    let layout: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| policy_err(policy_json, e))?;
+    let variant = recorded_variant(&layout).map_err(|e| policy_err(policy_json, e))?;
+    metadata.push((VARIANT_LABEL.into(), variant.name().into()));
     std::fs::create_dir_all(out_dir).map_err(|e| policy_err(out_dir, e))?;
     export_files(
         &policy_json.with_file_name("policy.safetensors"),
@@ -39,6 +48,7 @@ pub fn export_onnx(
         &OnnxOptions {
             observation_clip: Some(OBSERVATION_CLIP),
             metadata,
+            pad_actions: Some(joint_action_names()?),
             ..OnnxOptions::default()
         },
     )
@@ -112,6 +122,11 @@ pub fn write_onnx_case(
 pub struct DeploySpec {
     /// Format tag: `hafo deploy spec v1`.
     pub format: String,
+    /// The training variant of the policy (`hafo`, `wo-da`, ...; absent in specs written before variants:
+    /// `hafo`). Whatever it is, `policy.onnx` outputs all 29 joint actions (a lower-body-only policy's arm
+    /// residual is 0), so a harness runs every variant the same way.
+    #[serde(default)]
+    pub variant: Variant,
     /// The 29 joints in action (and observation) order: the 15 lower-body joints then the 14 arm joints.
     pub joint_names: Vec<String>,
     /// Actions of the lower-body agent (the first entries of the joint action).
@@ -165,12 +180,19 @@ pub struct DeploySpec {
 }
 
 impl DeploySpec {
-    /// The spec of the HAFO G1 environment configured by `cfg`.
+    /// The spec of the HAFO G1 environment configured by `cfg` for a policy of training `variant`.
     ///
     /// # Errors
-    /// An invalid configuration or a robot build failure.
-    pub fn new(cfg: &crate::HafoEnvConfig) -> Result<Self, HafoError> {
+    /// An invalid configuration (or one whose agents are not the variant's), or a robot build failure.
+    pub fn new(cfg: &crate::HafoEnvConfig, variant: Variant) -> Result<Self, HafoError> {
         use crate::env::layout as ix;
+        if cfg.agents != variant.agents() {
+            return Err(HafoError::InvalidConfig {
+                field: "agents",
+                value: format!("{:?} (variant {variant})", cfg.agents),
+                reason: "not the agents of the policy's training variant",
+            });
+        }
         let spec = hafo_robots::g1_29dof_with(&hafo_robots::LoadOptions::default())?;
         let mut one = cfg.clone();
         one.num_envs = 1;
@@ -195,6 +217,7 @@ impl DeploySpec {
         };
         Ok(Self {
             format: "hafo deploy spec v1".into(),
+            variant,
             joint_names: lay.names.clone(),
             num_lower: crate::env::NUM_LOWER,
             default_dof_pos: lay.default.clone(),
@@ -251,7 +274,7 @@ mod tests {
     #[test]
     fn deploy_spec_describes_the_environment() {
         let cfg = crate::HafoEnvConfig::default();
-        let s = DeploySpec::new(&cfg).unwrap();
+        let s = DeploySpec::new(&cfg, Variant::Hafo).unwrap();
         assert_eq!(s.joint_names.len(), NUM_JOINTS);
         assert_eq!(s.num_lower, crate::env::NUM_LOWER);
         for v in [

@@ -72,6 +72,14 @@ pub enum HafoError {
     /// column).
     #[error("motions: {0}")]
     Motion(#[from] crate::motion::MotionError),
+    /// A training variant name that is not one of [`crate::variant::Variant`]'s.
+    #[error("unknown variant {name:?} (use one of {accepted})")]
+    UnknownVariant {
+        /// The name given.
+        name: String,
+        /// The accepted names, comma-separated.
+        accepted: String,
+    },
     /// A thread pool could not be built.
     #[error("thread pool: {0}")]
     ThreadPool(String),

@@ -3,7 +3,7 @@
 //! paper's simulation evaluation protocols ([`eval`]: Table 1 hand loads, Table 2 suspension, Figure 4
 //! thrusts) for exported policies, the arm-motion library of the upper-body reference ([`motion`]: retargeted
 //! motion files, resampled, feasibility-filtered, sampled per episode), and the robot standing under PD from its default pose ([`stand`]: the MuJoCo
-//! comparison set-up). [`report`] renders the protocols' results the way the paper shows them (markdown tables
+//! comparison set-up), and the training variants of the paper's baselines ([`variant`]). [`report`] renders the protocols' results the way the paper shows them (markdown tables
 //! beside the paper's numbers, PNG figures drawn with [`plot`]).
 
 #![warn(missing_docs)]
@@ -24,6 +24,7 @@ pub mod plot;
 pub mod presets;
 pub mod report;
 pub mod stand;
+pub mod variant;
 
 pub use env::{HafoEnvConfig, HafoG1Env};
 pub use error::HafoError;

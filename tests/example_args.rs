@@ -135,6 +135,7 @@ fn examples(tmp: &Path) -> Vec<Example> {
                 ("--init-std", Counts),
                 ("--solver", Counts),
                 ("--preset", Choice),
+                ("--variant", Choice),
                 ("--resume", Input),
                 ("--motions", Input),
                 ("--out", Output),

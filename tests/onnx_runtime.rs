@@ -9,12 +9,15 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-#[allow(dead_code)] // this file uses only the shared tiny policy
+#[allow(dead_code)] // this file uses only the shared tiny policies
 mod common;
 
 fn check(policy: &Path, out: &Path) {
     let written = hafo::deploy::write_onnx_case(policy, out, 1000, 1).unwrap();
-    assert_eq!(written.len(), 3, "joint model and one per agent");
+    let layout: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(policy).unwrap()).unwrap();
+    let agents = layout["agents"].as_array().unwrap().len();
+    assert_eq!(written.len(), 1 + agents, "joint model and one per agent");
     for p in &written {
         let bytes = std::fs::read(p).unwrap();
         // ModelProto starts with field 1 (ir_version, varint 8) and names its producer.
@@ -53,6 +56,25 @@ fn exported_policy_onnx_matches_rust_inference_in_onnxruntime() {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("onnx_trained");
     common::tiny_trained_policy(&dir);
     check(&dir.join("policy.json"), &dir.join("onnx"));
+}
+
+/// A lower-body-only variant: `policy.onnx` still outputs the 29 joint actions (the arms' zeros padded in), as
+/// `ExportedPolicy` computes them.
+#[test]
+fn lower_only_variant_onnx_pads_the_arms_in_onnxruntime() {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("onnx_trained_wo_da");
+    common::tiny_trained_variant(&dir, hafo::variant::Variant::WoDa);
+    check(&dir.join("policy.json"), &dir.join("onnx"));
+    let case: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("onnx/onnx_case.json")).unwrap())
+            .unwrap();
+    let actions = case["actions"].as_array().unwrap();
+    assert_eq!(case["num_actions"], 29);
+    assert!(actions
+        .chunks(29)
+        .all(|row| row[15..].iter().all(|a| a.as_f64() == Some(0.0))));
+    let onnx = std::fs::read(dir.join("onnx/policy.onnx")).unwrap();
+    assert!(onnx.windows(6).any(|w| w == b"MatMul"));
 }
 
 #[test]

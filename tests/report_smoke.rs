@@ -68,10 +68,15 @@ fn run(exe: &Path, args: &[&str]) -> Output {
     out
 }
 
-/// The variants trained, as `train_g1 --variant` names them (`None`: no flag, the default HAFO run).
-/// `train_g1 --variant` (issue 12 item 4) is not in this tree yet; when it is, this becomes
-/// `[Some("hafo"), Some("wo-da"), Some("wo-force"), Some("upper-fix"), Some("upper-ol")]`.
-const VARIANTS: &[Option<&str>] = &[None];
+/// The variants trained, as `train_g1 --variant` names them (`None`: no flag, the default HAFO run): every
+/// variant of `hafo::variant::Variant::ALL`.
+const VARIANTS: &[Option<&str>] = &[
+    Some("hafo"),
+    Some("wo-da"),
+    Some("wo-force"),
+    Some("upper-fix"),
+    Some("upper-ol"),
+];
 
 /// A PNG's pixels as RGB triples, with its width and height (the figures are 8-bit RGB).
 fn png_pixels(path: &Path) -> (Vec<[u8; 3]>, u32, u32) {
@@ -215,6 +220,12 @@ fn train_then_report() {
         Path::new(hafo::plot::DEFAULT_FONT).exists(),
         "the report's figures need {} (apt-get install fonts-dejavu-core)",
         hafo::plot::DEFAULT_FONT
+    );
+    let names_listed: Vec<&str> = VARIANTS.iter().flatten().copied().collect();
+    assert_eq!(
+        names_listed,
+        hafo::variant::Variant::ALL.map(|v| v.name()),
+        "the smoke test runs every variant"
     );
     let bin = examples();
     let root = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("report_smoke");

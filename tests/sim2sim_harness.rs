@@ -60,7 +60,7 @@ fn setup(dir: &Path) -> (PathBuf, PathBuf) {
         serde_json::to_string_pretty(&env_cfg).unwrap(),
     )
     .unwrap();
-    DeploySpec::new(&env_cfg)
+    DeploySpec::new(&env_cfg, hafo::variant::Variant::Hafo)
         .unwrap()
         .write(&dir.join("deploy.json"))
         .unwrap();

@@ -5,6 +5,7 @@ use std::path::Path;
 use hafo::env::{ForceSetup, HafoEnvConfig, HafoG1Env, ImitationConfig, RandomizationConfig};
 use hafo::ppo::{Runner, RunnerConfig, StepBuffers, VecEnv};
 use hafo::presets::Preset;
+use hafo::variant::{Variant, VARIANT_LABEL};
 
 /// A quiet configuration: no randomisation, no forces, no reset noise, α = 1 from the start.
 #[allow(dead_code)]
@@ -38,6 +39,22 @@ pub fn started(cfg: HafoEnvConfig) -> (HafoG1Env, StepBuffers) {
 /// (Not every test file that includes this module uses it.)
 #[allow(dead_code)]
 pub fn tiny_trained_policy(dir: &Path) -> HafoEnvConfig {
+    tiny_trained_variant(dir, Variant::Hafo)
+}
+
+/// As [`tiny_trained_policy`], for training variant `variant` (applied as `train_g1 --variant` does, and recorded
+/// in the export and the checkpoint `dir/checkpoint_1.safetensors`).
+#[allow(dead_code)]
+pub fn tiny_trained_variant(dir: &Path, variant: Variant) -> HafoEnvConfig {
+    let (mut runner, env_cfg) = tiny_runner(Some(dir), variant);
+    runner.learn(1).unwrap();
+    env_cfg
+}
+
+/// The runner [`tiny_trained_variant`] trains (2 environments, [32, 16] networks, 8 steps per iteration), logging
+/// into `dir` if given, and its environment configuration.
+#[allow(dead_code)]
+pub fn tiny_runner(dir: Option<&Path>, variant: Variant) -> (Runner<HafoG1Env>, HafoEnvConfig) {
     let mut cfg = Preset::Cpu.configs(2, 1);
     cfg.train.ppo.num_steps_per_env = 8;
     cfg.train.ppo.num_mini_batches = 2;
@@ -45,16 +62,16 @@ pub fn tiny_trained_policy(dir: &Path) -> HafoEnvConfig {
         a.actor_hidden = vec![32, 16];
         a.critic_hidden = vec![32, 16];
     }
+    variant.apply(&mut cfg);
     let env_cfg = cfg.env.clone();
     let env = HafoG1Env::new(cfg.env).unwrap();
     let runner_cfg = RunnerConfig {
-        log_dir: Some(dir.to_path_buf()),
+        log_dir: dir.map(Path::to_path_buf),
         print_interval: 0,
+        labels: [(VARIANT_LABEL.to_string(), variant.name().to_string())].into(),
         ..RunnerConfig::default()
     };
-    let mut runner = Runner::new(env, cfg.train, runner_cfg).unwrap();
-    runner.learn(1).unwrap();
-    env_cfg
+    (Runner::new(env, cfg.train, runner_cfg).unwrap(), env_cfg)
 }
 
 /// The binary of example `name` (of this package or another workspace member): `cargo build --example name`
