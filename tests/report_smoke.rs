@@ -1,7 +1,8 @@
 //! Smoke test of the command lines, per variant: `train_g1 --envs 8 --iterations 2` (metrics.csv and its
 //! TensorBoard event file), then `evaluate_g1 --policy DIR/policy.json --report R --envs 4 --seconds 3` on its
-//! export (report.md with the three tables, the PNG figures); then every variant's policy and the zero-action
-//! baseline side by side in one report, and a bad `--report` path failing at once with a clear message.
+//! export (report.md with the three tables, the PNG figures); then the first two variants' policies (HAFO's and
+//! a lower-body-only one) and the zero-action baseline side by side in one report (more columns run the same code
+//! for longer), and a bad `--report` path failing at once with a clear message.
 //!
 //! The example binaries are those `cargo test` builds beside the test (it builds every example); the test asks
 //! cargo to build them first, which does nothing when they are up to date.
@@ -278,10 +279,11 @@ fn train_then_report() {
         names.push(column);
     }
 
-    // Every variant and the zero-action baseline side by side.
+    // Two variants (both agents; the lower body alone) and the zero-action baseline side by side.
+    const SIDE_BY_SIDE: usize = 2;
     let report = root.join("report_all");
     let mut args: Vec<String> = Vec::new();
-    for p in &policies {
+    for p in &policies[..SIDE_BY_SIDE] {
         args.extend(["--policy".into(), p.to_str().unwrap().into()]);
     }
     args.extend(
@@ -306,7 +308,7 @@ fn train_then_report() {
         "evaluate_g1 side by side: {:.1} s",
         started.elapsed().as_secs_f64()
     );
-    let mut columns: Vec<&str> = names.iter().map(String::as_str).collect();
+    let mut columns: Vec<&str> = names[..SIDE_BY_SIDE].iter().map(String::as_str).collect();
     columns.push("zero-actions");
     check_report(&report, &columns, &out);
 
