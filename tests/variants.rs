@@ -119,7 +119,7 @@ fn upper_fix_trains_on_the_default_pose_and_is_evaluated_on_the_reference() {
     let (mut env, mut out) = started(eval);
     let mut moved = 0.0f64;
     for _ in 0..25 {
-        env.step(&vec![0.0; NUM_JOINTS], &mut out).unwrap();
+        env.step(&[0.0; NUM_JOINTS], &mut out).unwrap();
         let r = env.upper_reference(0).unwrap();
         moved = r
             .iter()
