@@ -274,8 +274,11 @@ fn loader(dir: &Path) -> Runner<HafoG1Env> {
     let train: TrainConfig =
         serde_json::from_str(&std::fs::read_to_string(dir.join("train_config.json")).unwrap())
             .unwrap();
+    // train_g1's runner labels its checkpoints with the training variant (the default, HAFO, here).
+    let variant = hafo::variant::Variant::Hafo.name().to_string();
     let cfg = RunnerConfig {
         print_interval: 0,
+        labels: [(hafo::variant::VARIANT_LABEL.to_string(), variant)].into(),
         ..RunnerConfig::default()
     };
     Runner::new(HafoG1Env::new(env).unwrap(), train, cfg).unwrap()
