@@ -1,7 +1,8 @@
 //! Smoke test of the command lines, per variant: `train_g1 --envs 8 --iterations 2` (metrics.csv and its
 //! TensorBoard event file), then `evaluate_g1 --policy DIR/policy.json --report R --envs 4 --seconds 3` on its
-//! export (report.md with the three tables, the PNG figures); then every variant's policy and the zero-action
-//! baseline side by side in one report, and a bad `--report` path failing at once with a clear message.
+//! export (report.md with the three tables, the PNG figures); then the first two variants' policies (HAFO's and
+//! a lower-body-only one) and the zero-action baseline side by side in one report (more columns run the same code
+//! for longer), and a bad `--report` path failing at once with a clear message.
 //!
 //! The example binaries are those `cargo test` builds beside the test (it builds every example); the test asks
 //! cargo to build them first, which does nothing when they are up to date.
@@ -68,10 +69,15 @@ fn run(exe: &Path, args: &[&str]) -> Output {
     out
 }
 
-/// The variants trained, as `train_g1 --variant` names them (`None`: no flag, the default HAFO run).
-/// `train_g1 --variant` (issue 12 item 4) is not in this tree yet; when it is, this becomes
-/// `[Some("hafo"), Some("wo-da"), Some("wo-force"), Some("upper-fix"), Some("upper-ol")]`.
-const VARIANTS: &[Option<&str>] = &[None];
+/// The variants trained, as `train_g1 --variant` names them (`None`: no flag, the default HAFO run): every
+/// variant of `hafo::variant::Variant::ALL`.
+const VARIANTS: &[Option<&str>] = &[
+    Some("hafo"),
+    Some("wo-da"),
+    Some("wo-force"),
+    Some("upper-fix"),
+    Some("upper-ol"),
+];
 
 /// A PNG's pixels as RGB triples, with its width and height (the figures are 8-bit RGB).
 fn png_pixels(path: &Path) -> (Vec<[u8; 3]>, u32, u32) {
@@ -216,6 +222,12 @@ fn train_then_report() {
         "the report's figures need {} (apt-get install fonts-dejavu-core)",
         hafo::plot::DEFAULT_FONT
     );
+    let names_listed: Vec<&str> = VARIANTS.iter().flatten().copied().collect();
+    assert_eq!(
+        names_listed,
+        hafo::variant::Variant::ALL.map(|v| v.name()),
+        "the smoke test runs every variant"
+    );
     let bin = examples();
     let root = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("report_smoke");
     let _ = std::fs::remove_dir_all(&root);
@@ -267,10 +279,11 @@ fn train_then_report() {
         names.push(column);
     }
 
-    // Every variant and the zero-action baseline side by side.
+    // Two variants (both agents; the lower body alone) and the zero-action baseline side by side.
+    const SIDE_BY_SIDE: usize = 2;
     let report = root.join("report_all");
     let mut args: Vec<String> = Vec::new();
-    for p in &policies {
+    for p in &policies[..SIDE_BY_SIDE] {
         args.extend(["--policy".into(), p.to_str().unwrap().into()]);
     }
     args.extend(
@@ -295,7 +308,7 @@ fn train_then_report() {
         "evaluate_g1 side by side: {:.1} s",
         started.elapsed().as_secs_f64()
     );
-    let mut columns: Vec<&str> = names.iter().map(String::as_str).collect();
+    let mut columns: Vec<&str> = names[..SIDE_BY_SIDE].iter().map(String::as_str).collect();
     columns.push("zero-actions");
     check_report(&report, &columns, &out);
 
