@@ -43,7 +43,7 @@ pub enum Variant {
     /// HAFO w.o. DA: the lower-body agent alone, the arms open-loop on the reference; every force.
     #[serde(rename = "wo-da")]
     WoDa,
-    /// HAFO w.o. Force: both agents without the force-adaptive module (no pelvis spring, no hand loads);
+    /// HAFO w.o. Force: both agents without the force-adaptive module (no pelvis spring, no hand loads, no thrust pulses);
     /// the velocity pushes stay.
     #[serde(rename = "wo-force")]
     WoForce,
@@ -158,6 +158,7 @@ impl Variant {
         if !self.force_adaptive() {
             cfg.env.forces.spring_enabled = false;
             cfg.env.forces.hand_loads_enabled = false;
+            cfg.env.forces.thrust_enabled = false;
         }
     }
 }
@@ -246,11 +247,13 @@ mod tests {
             let f = &cfg.env.forces;
             assert_eq!(f.spring_enabled, v.force_adaptive(), "{v}");
             assert_eq!(f.hand_loads_enabled, v.force_adaptive(), "{v}");
+            assert_eq!(f.thrust_enabled, v.force_adaptive(), "{v}");
             assert!(f.push_enabled, "{v}");
             // Everything else of the force set-up (the curriculum scaling the pushes) is the preset's.
             let mut restored = f.clone();
             restored.spring_enabled = base.env.forces.spring_enabled;
             restored.hand_loads_enabled = base.env.forces.hand_loads_enabled;
+            restored.thrust_enabled = base.env.forces.thrust_enabled;
             assert_eq!(restored, base.env.forces, "{v}");
         }
     }
