@@ -701,11 +701,7 @@ impl EnvState {
         // Training thrust pulses and an evaluation thrust add to the spring on the pelvis.
         if f.thrust_enabled {
             let w = self.thrust.step(dt, self.level, &pelvis)?;
-            if w.force.norm() > 0.0 {
-                let w = w.shifted_to(pelvis.position);
-                pelvis_wrench.force += w.force;
-                pelvis_wrench.torque += w.torque;
-            }
+            pelvis_wrench = pelvis_wrench.plus(&w);
         }
         if let Some(thrust) = &self.scenario.thrust {
             pelvis_wrench.force += Vector3::from(thrust.at(self.time));
@@ -765,9 +761,7 @@ impl EnvState {
                 };
                 let wr = self.hands.step(dt, self.level, walk, &inputs)?;
                 for side in 0..2 {
-                    let w = wr[side].shifted_to(hand_wrench[side].point);
-                    hand_wrench[side].force += w.force;
-                    hand_wrench[side].torque += w.torque;
+                    hand_wrench[side] = hand_wrench[side].plus(&wr[side]);
                 }
             }
             for side in 0..2 {
