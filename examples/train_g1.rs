@@ -4,7 +4,7 @@
 //!
 //! `cargo run --release --example train_g1 [-- --preset cpu|paper --minutes M --iterations N --envs N --seed S
 //! --threads K --out DIR --resume CKPT --hidden 256,128,64 --epochs E --mini-batches B --steps T --lr LR
-//! --entropy C[,C_upper] --init-std S[,S_upper] --solver SWEEPS[,TOL] --eval-envs N --no-eval --no-tensorboard
+//! --entropy C[,C_upper] --init-std S[,S_upper] --max-std S|none[,S_upper|none] --solver SWEEPS[,TOL] --eval-envs N --no-eval --no-tensorboard
 //! --save-interval K --variant hafo|wo-da|wo-force|upper-fix|upper-ol --env-block K]`
 //!
 //! `--variant` picks what is trained (`hafo::variant`, docs/reproducing.md "Variants"): HAFO's two agents with
@@ -60,6 +60,7 @@ struct Args {
     lr: Option<f64>,
     entropy: Option<Vec<f64>>,
     init_std: Option<Vec<f64>>,
+    max_std: Option<Vec<Option<f64>>>,
     solver: Option<(usize, Option<f64>)>,
     eval_envs: usize,
     eval: bool,
@@ -72,7 +73,7 @@ struct Args {
 
 const FLAGS: &str =
     "--preset --minutes --iterations --envs --seed --threads --out --resume --hidden --epochs \
-                     --mini-batches --steps --lr --entropy --init-std --solver --eval-envs --no-eval --no-tensorboard --motions \
+                     --mini-batches --steps --lr --entropy --init-std --max-std --solver --eval-envs --no-eval --no-tensorboard --motions \
                      --save-interval --variant --env-block";
 
 /// Parses `--flag value` pairs; unknown flags and bad values are errors.
@@ -93,6 +94,7 @@ fn parse_args() -> Result<Args, String> {
         lr: None,
         entropy: None,
         init_std: None,
+        max_std: None,
         solver: None,
         eval_envs: 16,
         eval: true,
@@ -166,6 +168,19 @@ fn parse_args() -> Result<Args, String> {
             "--init-std" => {
                 let e = value.split(',').map(real).collect::<Result<Vec<_>, _>>()?;
                 a.init_std = Some(e);
+            }
+            "--max-std" => {
+                let e = value
+                    .split(',')
+                    .map(|v| {
+                        if v == "none" {
+                            Ok(None)
+                        } else {
+                            real(v).map(Some)
+                        }
+                    })
+                    .collect::<Result<Vec<_>, _>>()?;
+                a.max_std = Some(e);
             }
             "--solver" => {
                 let mut parts = value.split(',');
@@ -261,6 +276,12 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         // One value for every agent, or one per agent (lower body, upper body).
         for (k, a) in cfg.train.agents.iter_mut().enumerate() {
             a.init_std = s[k.min(s.len() - 1)] as f32;
+        }
+    }
+    if let Some(s) = &args.max_std {
+        // The same: one bound for every agent or one per agent, `none` for no bound.
+        for (k, a) in cfg.train.agents.iter_mut().enumerate() {
+            a.max_std = s[k.min(s.len() - 1)].map(|x| x as f32);
         }
     }
     if let Some((sweeps, tol)) = args.solver {

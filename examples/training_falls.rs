@@ -5,7 +5,11 @@
 //! each part taken away, and prints the fraction of episodes that fell and when:
 //!
 //! `cargo run --release --example training_falls -- [--policy runs/train_g1/policy.json] [--level L]
-//! [--alpha A] [--envs N] [--seconds T] [--seed S] [--threads K]`
+//! [--alpha A] [--envs N] [--seconds T] [--seed S] [--threads K] [--noise S_lower[,S_upper]] [--cases a,b]`
+//!
+//! `--noise` adds Gaussian noise of that σ to each agent's actions (the policy's means), as the training rollouts
+//! sample them: the falls of the stochastic training episodes beside those of the deployed means. `--cases`
+//! runs only the named cases.
 //!
 //! Without `--policy` the shipped policy is run. Defaults: level 1, α 1, 64 episodes of 10 s per case. Each case
 //! uses the same seeds, so the cases differ only in what was taken away. Output: one line per case,
@@ -13,9 +17,11 @@
 
 use std::path::PathBuf;
 
-use hafo::env::HafoEnvConfig;
-use hafo::eval::{run_episodes, CaseResult, EvalConfig, ExportedPolicy};
+use hafo::env::{HafoEnvConfig, NUM_JOINTS, NUM_LOWER};
+use hafo::error::HafoError;
+use hafo::eval::{run_episodes, CaseResult, Controller, EvalConfig, ExportedPolicy};
 use hafo::forces::{CurriculumConfig, CurriculumRule};
+use hafo::ppo::Rng;
 
 /// The policy shipped with the repository.
 const SHIPPED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/policies/g1_hafo/policy.json");
@@ -28,6 +34,30 @@ struct Args {
     seconds: f64,
     seed: u64,
     threads: usize,
+    /// Action noise σ of the lower and the upper body.
+    noise: [f64; 2],
+    cases: Option<Vec<String>>,
+}
+
+/// A policy's means plus Gaussian noise per agent, as a training rollout samples its actions.
+struct Noisy {
+    policy: ExportedPolicy,
+    sigma: [f32; 2],
+    rng: Rng,
+    eps: Vec<f32>,
+}
+
+impl Controller for Noisy {
+    fn act(&mut self, actor: &[f32], critic: &[f32], actions: &mut [f32]) -> Result<(), HafoError> {
+        self.policy.act(actor, critic, actions)?;
+        self.eps.resize(actions.len(), 0.0);
+        self.rng.fill_normal(&mut self.eps);
+        for (k, (a, e)) in actions.iter_mut().zip(&self.eps).enumerate() {
+            let agent = usize::from(k % NUM_JOINTS >= NUM_LOWER);
+            *a += self.sigma[agent] * e;
+        }
+        Ok(())
+    }
 }
 
 fn parse_args(argv: &[String]) -> Result<Args, String> {
@@ -39,6 +69,8 @@ fn parse_args(argv: &[String]) -> Result<Args, String> {
         seconds: 10.0,
         seed: 1,
         threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+        noise: [0.0; 2],
+        cases: None,
     };
     let mut it = argv.iter();
     while let Some(flag) = it.next() {
@@ -56,9 +88,17 @@ fn parse_args(argv: &[String]) -> Result<Args, String> {
             "--seconds" => a.seconds = float(&value)?,
             "--seed" => a.seed = int(&value)?,
             "--threads" => a.threads = int(&value)? as usize,
+            "--noise" => {
+                let v = value.split(',').map(float).collect::<Result<Vec<_>, _>>()?;
+                if v.is_empty() || v.len() > 2 || v.iter().any(|x| !(x.is_finite() && *x >= 0.0)) {
+                    return Err(format!("--noise {value}: need one or two numbers >= 0"));
+                }
+                a.noise = [v[0], *v.last().unwrap_or(&v[0])];
+            }
+            "--cases" => a.cases = Some(value.split(',').map(str::to_owned).collect()),
             other => {
                 return Err(format!(
-                    "unknown flag {other} (use --policy --level --alpha --envs --seconds --seed --threads)"
+                    "unknown flag {other} (use --policy --level --alpha --envs --seconds --seed --threads --noise --cases)"
                 ))
             }
         }
@@ -130,16 +170,32 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     };
     let text = std::fs::read_to_string(&env_file).map_err(|e| bad(e.to_string()))?;
     let trained: HafoEnvConfig = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
-    let mut policy = ExportedPolicy::load(&args.policy)
+    let policy = ExportedPolicy::load(&args.policy)
         .map_err(|e| format!("--policy {}: {e}", args.policy.display()))?;
+    let mut policy = Noisy {
+        policy,
+        sigma: args.noise.map(|x| x as f32),
+        rng: Rng::with_stream(args.seed, 0x6e6f697365),
+        eps: Vec::new(),
+    };
+    let known: Vec<&str> = cases().iter().map(|c| c.0).collect();
+    if let Some(c) = args
+        .cases
+        .iter()
+        .flatten()
+        .find(|c| !known.contains(&c.as_str()))
+    {
+        return Err(format!("--cases: unknown case {c} (cases: {})", known.join(", ")).into());
+    }
     println!("# policy: {}", args.policy.display());
     println!(
-        "# training conditions of {} at force level {} and α {}, {} episodes of {} s per case",
+        "# training conditions of {} at force level {} and α {}, {} episodes of {} s per case, action noise σ {:?}",
         env_file.display(),
         args.level,
         args.alpha,
         args.envs,
-        args.seconds
+        args.seconds,
+        args.noise
     );
     let cfg = EvalConfig {
         num_envs: args.envs,
@@ -154,6 +210,13 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     };
     let scenarios = vec![hafo::env::Scenario::default(); args.envs];
     for (name, take_away) in cases() {
+        if args
+            .cases
+            .as_ref()
+            .is_some_and(|c| !c.iter().any(|x| x == name))
+        {
+            continue;
+        }
         let level = args.level;
         let setup = |e: &mut HafoEnvConfig| {
             // The evaluation set-up switched these off: back to the training's, at a fixed level.

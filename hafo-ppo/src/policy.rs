@@ -89,6 +89,9 @@ pub struct NetworkConfig {
     pub activation: Activation,
     /// Initial σ for every action of this agent (FALCON: 0.8 lower body, 0.6 upper body).
     pub init_std: f32,
+    /// Upper bound on every σ of this agent, applied after each optimiser step (and to σ read from a
+    /// checkpoint). `None` (the default, rsl_rl's behaviour): σ is free. Must be at least `init_std`.
+    pub max_std: Option<f32>,
     /// Weight initialisation of the actor.
     pub actor_init: Init,
     /// Weight initialisation of the critic.
@@ -105,6 +108,7 @@ impl Default for NetworkConfig {
             critic_hidden: vec![512, 256, 128],
             activation: Activation::Elu,
             init_std: 1.0,
+            max_std: None,
             actor_init: Init::TorchDefault,
             critic_init: Init::TorchDefault,
             block_rows: crate::mlp::DEFAULT_BLOCK_ROWS,
@@ -127,6 +131,8 @@ pub struct MlpActorCritic {
     pub actor_opt: AdamW<f32>,
     /// Critic optimiser.
     pub critic_opt: AdamW<f32>,
+    /// Upper bound on σ ([`NetworkConfig::max_std`]).
+    pub max_std: Option<f32>,
 }
 
 impl MlpActorCritic {
@@ -145,6 +151,15 @@ impl MlpActorCritic {
                 value: config.init_std.to_string(),
                 reason: "must be finite and positive",
             });
+        }
+        if let Some(m) = config.max_std {
+            if !(m.is_finite() && m >= config.init_std) {
+                return Err(PpoError::InvalidConfig {
+                    field: "max_std",
+                    value: m.to_string(),
+                    reason: "must be finite and at least init_std",
+                });
+            }
         }
         if config.block_rows == 0 {
             return Err(PpoError::InvalidConfig {
@@ -182,7 +197,17 @@ impl MlpActorCritic {
             std_grad: vec![0.0; actions],
             actor_opt,
             critic_opt,
+            max_std: config.max_std,
         })
+    }
+
+    /// Applies [`NetworkConfig::max_std`] to σ.
+    fn bound_std(&mut self) {
+        if let Some(m) = self.max_std {
+            for s in &mut self.std {
+                *s = s.min(m);
+            }
+        }
     }
 }
 
@@ -296,6 +321,7 @@ impl ActorCritic for MlpActorCritic {
         let n = params.len();
         self.actor_opt.update(0, params, grads, lr);
         self.actor_opt.update(n, &mut self.std, &self.std_grad, lr);
+        self.bound_std();
         norm
     }
     fn step_critic(&mut self, lr: f64, max_grad_norm: f64) -> f64 {
@@ -321,6 +347,7 @@ impl ActorCritic for MlpActorCritic {
         let n = self.std.len();
         self.std
             .copy_from_slice(map.f32(&format!("{prefix}.std"), n)?);
+        self.bound_std();
         load_layers(&format!("{prefix}.critic"), &mut self.critic, map)?;
         load_adam(
             &format!("{prefix}.actor_optimizer"),
@@ -359,5 +386,105 @@ impl ActorCritic for MlpActorCritic {
             std: &mut self.std_grad,
             critic: self.critic.params_and_grads_mut().1,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn net(init_std: f32, max_std: Option<f32>) -> NetworkConfig {
+        NetworkConfig {
+            actor_hidden: vec![8],
+            critic_hidden: vec![8],
+            init_std,
+            max_std,
+            ..NetworkConfig::default()
+        }
+    }
+
+    /// A σ bound below the initial σ is refused by name.
+    #[test]
+    fn max_std_below_init_is_refused() {
+        let e = MlpActorCritic::new(
+            3,
+            3,
+            2,
+            &net(0.5, Some(0.4)),
+            AdamWConfig::default(),
+            &mut Rng::new(1),
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("max_std"), "{e}");
+        let e = MlpActorCritic::new(
+            3,
+            3,
+            2,
+            &net(0.5, Some(f32::NAN)),
+            AdamWConfig::default(),
+            &mut Rng::new(1),
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("max_std"), "{e}");
+    }
+
+    /// Optimiser steps that push σ up stop at the bound; without one σ passes it; steps that push σ down are
+    /// not affected by it.
+    #[test]
+    fn max_std_holds_sigma_after_steps() {
+        let run = |max_std: Option<f32>, sign: f32| {
+            let mut p = MlpActorCritic::new(
+                3,
+                3,
+                2,
+                &net(0.4, max_std),
+                AdamWConfig::default(),
+                &mut Rng::new(7),
+            )
+            .unwrap();
+            for _ in 0..50 {
+                // A loss gradient that asks for a larger (sign −1) or smaller (sign +1) σ.
+                p.std_grad.fill(sign);
+                p.step_actor(1e-2, 1e9);
+            }
+            p.std.clone()
+        };
+        assert!(run(Some(0.45), -1.0).iter().all(|&s| s == 0.45));
+        assert!(run(None, -1.0).iter().all(|&s| s > 0.6));
+        let down = run(Some(0.45), 1.0);
+        assert_eq!(down, run(None, 1.0));
+        assert!(down.iter().all(|&s| s < 0.4));
+    }
+
+    /// σ read from a checkpoint saved without a bound is bounded on load.
+    #[test]
+    fn max_std_bounds_loaded_sigma() {
+        let mut free = MlpActorCritic::new(
+            3,
+            3,
+            2,
+            &net(0.9, None),
+            AdamWConfig::default(),
+            &mut Rng::new(3),
+        )
+        .unwrap();
+        free.std = vec![0.9, 0.3];
+        let mut tensors = Vec::new();
+        free.save_tensors("a", &mut tensors);
+        let map = TensorMap {
+            tensors: tensors.into_iter().map(|t| (t.name.clone(), t)).collect(),
+            ..TensorMap::default()
+        };
+        let mut bounded = MlpActorCritic::new(
+            3,
+            3,
+            2,
+            &net(0.4, Some(0.5)),
+            AdamWConfig::default(),
+            &mut Rng::new(3),
+        )
+        .unwrap();
+        bounded.load_tensors("a", &map).unwrap();
+        assert_eq!(bounded.std, vec![0.5, 0.3]);
     }
 }
