@@ -21,6 +21,58 @@ pub struct ObsGroupSpec {
     pub feature_names: Vec<String>,
 }
 
+impl ObsGroupSpec {
+    /// A group of `dim` unnamed features.
+    ///
+    /// ```
+    /// use hafo_ppo::ObsGroupSpec;
+    /// let g = ObsGroupSpec::new("actor", 3).with_feature_names(["x", "y", "z"]);
+    /// assert_eq!((g.dim, g.feature_names[2].as_str()), (3, "z"));
+    /// // Naming the features of a group gives its width; a count that disagrees is refused where the spec
+    /// // is checked (EnvSpec::validate).
+    /// let named = ObsGroupSpec::named("critic", ["vx", "vy"]);
+    /// assert_eq!(named.dim, 2);
+    /// let spec = hafo_ppo::EnvSpec::builder(8)
+    ///     .group(ObsGroupSpec::new("obs", 3).with_feature_names(["x", "y"]))
+    ///     .agent("a", "obs", "obs", 1)
+    ///     .build();
+    /// assert!(spec.unwrap_err().to_string().contains("feature_names"));
+    /// ```
+    #[must_use]
+    pub fn new(name: impl Into<String>, dim: usize) -> Self {
+        Self {
+            name: name.into(),
+            dim,
+            feature_names: Vec::new(),
+        }
+    }
+
+    /// A group with one name per feature (its width is their count).
+    #[must_use]
+    pub fn named<S: Into<String>>(
+        name: impl Into<String>,
+        features: impl IntoIterator<Item = S>,
+    ) -> Self {
+        let feature_names: Vec<String> = features.into_iter().map(Into::into).collect();
+        Self {
+            name: name.into(),
+            dim: feature_names.len(),
+            feature_names,
+        }
+    }
+
+    /// The group with these feature names (written into the exported layout; `dim` stays as it is, so
+    /// [`EnvSpec::validate`] refuses a count that differs).
+    #[must_use]
+    pub fn with_feature_names<S: Into<String>>(
+        mut self,
+        features: impl IntoIterator<Item = S>,
+    ) -> Self {
+        self.feature_names = features.into_iter().map(Into::into).collect();
+        self
+    }
+}
+
 /// One agent: which observation groups it reads and which action slice it writes.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct AgentSpec {
@@ -70,6 +122,20 @@ impl EnvSpec {
         }
         if self.agents.is_empty() {
             return bad("agents", "[]".into(), "need at least one agent");
+        }
+        for g in &self.obs_groups {
+            if !g.feature_names.is_empty() && g.feature_names.len() != g.dim {
+                return bad(
+                    "obs group feature_names",
+                    format!(
+                        "group {:?}: {} names for dim {}",
+                        g.name,
+                        g.feature_names.len(),
+                        g.dim
+                    ),
+                    "give no feature names or exactly one per feature",
+                );
+            }
         }
         let mut covered = vec![false; self.num_actions];
         for a in &self.agents {
@@ -158,28 +224,21 @@ pub struct EnvSpecBuilder {
 impl EnvSpecBuilder {
     /// Adds an observation group of `dim` features.
     #[must_use]
-    pub fn obs_group(mut self, name: impl Into<String>, dim: usize) -> Self {
-        self.spec.obs_groups.push(ObsGroupSpec {
-            name: name.into(),
-            dim,
-            feature_names: Vec::new(),
-        });
+    pub fn obs_group(self, name: impl Into<String>, dim: usize) -> Self {
+        self.group(ObsGroupSpec::new(name, dim))
+    }
+
+    /// Adds an observation group built on its own ([`ObsGroupSpec::new`], [`ObsGroupSpec::named`]).
+    #[must_use]
+    pub fn group(mut self, group: ObsGroupSpec) -> Self {
+        self.spec.obs_groups.push(group);
         self
     }
 
     /// Adds an observation group with a name per feature (its dim is their count).
     #[must_use]
-    pub fn obs_group_with_features(
-        mut self,
-        name: impl Into<String>,
-        features: Vec<String>,
-    ) -> Self {
-        self.spec.obs_groups.push(ObsGroupSpec {
-            name: name.into(),
-            dim: features.len(),
-            feature_names: features,
-        });
-        self
+    pub fn obs_group_with_features(self, name: impl Into<String>, features: Vec<String>) -> Self {
+        self.group(ObsGroupSpec::named(name, features))
     }
 
     /// Adds an agent that reads `actor_group` and `critic_group` and owns the next `action_dim` actions.

@@ -10,7 +10,6 @@ use crate::error::{check_len, PpoError};
 use crate::mlp::{Activation, Init, Mlp};
 use crate::rng::Rng;
 use crate::tensors::{Tensor, TensorData, TensorMap};
-use faer::Par;
 use serde::{Deserialize, Serialize};
 
 /// A diagonal-Gaussian actor with a state-independent learned std, and a value critic.
@@ -55,8 +54,9 @@ pub trait ActorCritic: Send {
     /// Appends the inference-only actor tensors and returns a JSON description of how to
     /// evaluate them (the export format of `docs/ppo.md`).
     fn export_actor(&self, prefix: &str, out: &mut Vec<Tensor>) -> serde_json::Value;
-    /// Sets the intra-network (matrix product) parallelism.
-    fn set_par(&mut self, _par: Par) {}
+    /// How many threads the networks' matrix products may use (1: sequential). The trainer calls it once,
+    /// with `TrainConfig::threads` under `Parallelism::Matmul` and 1 otherwise; the default ignores it.
+    fn set_matmul_threads(&mut self, _threads: usize) {}
     /// The gradients the last backward passes left (what [`ActorCritic::step_actor`] and
     /// [`ActorCritic::step_critic`] will apply), for adding the gradients of several blocks of a mini-batch
     /// (reduction blocks, data-parallel training). `None` (the default): unsupported, and the trainer then
@@ -376,7 +376,12 @@ impl ActorCritic for MlpActorCritic {
             "std": format!("{prefix}.std"),
         })
     }
-    fn set_par(&mut self, par: Par) {
+    fn set_matmul_threads(&mut self, threads: usize) {
+        let par = if threads > 1 {
+            faer::Par::rayon(threads)
+        } else {
+            faer::Par::Seq
+        };
         self.actor.set_par(par);
         self.critic.set_par(par);
     }

@@ -9,7 +9,6 @@ use crate::gae::{bootstrap_time_outs, compute_gae, normalize};
 use crate::normalizer::{BatchMoments, Normalizer};
 use crate::policy::{ActorCritic, MlpActorCritic};
 use crate::rng::Rng;
-use faer::Par;
 use rayon::prelude::*;
 use std::sync::Arc;
 
@@ -84,13 +83,27 @@ impl MultiAgentPpo {
         Ok(ppo)
     }
 
-    /// Builds the learners around existing policies (any [`ActorCritic`] implementation), in one process.
+    /// Builds the learners around existing policies (any [`ActorCritic`] implementation, one per agent of
+    /// `spec`, in its order), in one process. `config.agents` is then not used to build networks.
     pub fn with_policies(
         spec: &EnvSpec,
         config: &TrainConfig,
         policies: Vec<Box<dyn ActorCritic>>,
     ) -> Result<Self, PpoError> {
         Self::with_policies_in(spec, config, policies, Arc::new(SingleProcess))
+    }
+
+    /// As [`MultiAgentPpo::with_policies`], for one rank of a data-parallel run (see
+    /// [`MultiAgentPpo::new_distributed`]; every rank must start from the same weights, which is checked).
+    pub fn with_policies_distributed(
+        spec: &EnvSpec,
+        config: &TrainConfig,
+        policies: Vec<Box<dyn ActorCritic>>,
+        comm: Arc<dyn Communicator>,
+    ) -> Result<Self, PpoError> {
+        let ppo = Self::with_policies_in(spec, config, policies, comm)?;
+        ppo.check_ranks_agree()?;
+        Ok(ppo)
     }
 
     /// The processes this trainer runs on, and where its environments sit among theirs.
@@ -208,12 +221,11 @@ impl MultiAgentPpo {
                 policy.critic_obs_dim(),
             )?;
             check_len("policy action dim", a.action_dim, policy.action_dim())?;
-            let par = if threads > 1 && config.parallelism == Parallelism::Matmul {
-                Par::rayon(threads)
+            policy.set_matmul_threads(if config.parallelism == Parallelism::Matmul {
+                threads
             } else {
-                Par::Seq
-            };
-            policy.set_par(par);
+                1
+            });
             let ad = a.action_dim;
             let storage = AgentStorage {
                 actions: vec![0.0; batch * ad],

@@ -12,6 +12,7 @@ use crate::dist::{Communicator, SingleProcess};
 use crate::env::{StepBuffers, VecEnv};
 use crate::error::PpoError;
 pub use crate::export::{evaluate_export, export_policy_tensors, CompiledPolicy};
+use crate::policy::ActorCritic;
 use crate::ppo::{AgentUpdateStats, MultiAgentPpo, TrainConfig};
 use crate::rng::Rng;
 use crate::tensors::{write_atomic, write_safetensors};
@@ -152,10 +153,52 @@ impl<E: VecEnv> Runner<E> {
     /// number on every rank), whose first global index must be `rank · num_envs` ([`VecEnv::first_env_index`]).
     /// Every rank must use the same configurations (checked). Collective: every rank calls it.
     pub fn with_communicator(
+        env: E,
+        train_config: TrainConfig,
+        config: RunnerConfig,
+        comm: Arc<dyn Communicator>,
+    ) -> Result<Self, PpoError> {
+        Self::build(env, train_config, config, comm, |spec, tc, rng, comm| {
+            MultiAgentPpo::new_distributed(spec, tc, rng, comm)
+        })
+    }
+
+    /// As [`Runner::new`], training the given policies (any [`ActorCritic`] implementation: another
+    /// framework's networks, a different architecture), one per agent of the environment in its order.
+    /// `train_config.agents` is kept for the checkpoint's record but not used to build networks. Checkpoints,
+    /// resume and the export go through the trait ([`ActorCritic::save_tensors`], `load_tensors`,
+    /// `export_actor`).
+    ///
+    /// # Errors
+    /// As [`Runner::new`], and [`PpoError`] when a policy's input or action widths do not match its agent.
+    pub fn with_policies(
+        env: E,
+        train_config: TrainConfig,
+        config: RunnerConfig,
+        policies: Vec<Box<dyn ActorCritic>>,
+    ) -> Result<Self, PpoError> {
+        Self::build(
+            env,
+            train_config,
+            config,
+            Arc::new(SingleProcess),
+            |spec, tc, _, comm| MultiAgentPpo::with_policies_distributed(spec, tc, policies, comm),
+        )
+    }
+
+    /// The checks and the set-up every constructor shares; `learners` builds the trainer (given the spec, the
+    /// configuration, the runner's generator and the communicator).
+    fn build(
         mut env: E,
         train_config: TrainConfig,
         config: RunnerConfig,
         comm: Arc<dyn Communicator>,
+        learners: impl FnOnce(
+            &crate::env::EnvSpec,
+            &TrainConfig,
+            &mut Rng,
+            Arc<dyn Communicator>,
+        ) -> Result<MultiAgentPpo, PpoError>,
     ) -> Result<Self, PpoError> {
         if let Some(k) = config
             .labels
@@ -186,7 +229,7 @@ impl<E: VecEnv> Runner<E> {
             }
         }
         let mut rng = Rng::new(config.seed);
-        let ppo = MultiAgentPpo::new_distributed(&spec, &train_config, &mut rng, comm)?;
+        let ppo = learners(&spec, &train_config, &mut rng, comm)?;
         let mut buffers = StepBuffers::new(&spec);
         env.reset(&mut buffers).map_err(env_err)?;
         let n = spec.num_envs;
