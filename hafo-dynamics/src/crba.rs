@@ -5,6 +5,7 @@ use crate::error::{check_vec, InputError};
 use crate::forward_kinematics::placement_step;
 use crate::joint_calc::{free_flyer_world_column, world_axis_motion};
 use crate::model::{JointType, Model};
+use crate::simd::Pair6;
 use crate::spatial::{Motion, OriginInertia};
 
 /// Placements, world inertias and world motion subspaces of every joint.
@@ -148,65 +149,6 @@ fn check_buffer(what: &'static str, got: usize, expected: usize) -> Result<(), I
             got,
             expected,
         })
-    }
-}
-
-/// A 6-vector held as three lane pairs for dot products with SSE2 (baseline on x86-64).
-#[derive(Clone, Copy)]
-struct Pair6 {
-    #[cfg(target_arch = "x86_64")]
-    p: [core::arch::x86_64::__m128d; 3],
-    #[cfg(not(target_arch = "x86_64"))]
-    p: [f64; 6],
-}
-
-impl Pair6 {
-    #[inline(always)]
-    fn new(f: &[f64; 6]) -> Self {
-        #[cfg(target_arch = "x86_64")]
-        {
-            use core::arch::x86_64::_mm_set_pd;
-            // SAFETY: SSE2 is part of the x86-64 baseline.
-            unsafe {
-                Self {
-                    p: [
-                        _mm_set_pd(f[1], f[0]),
-                        _mm_set_pd(f[3], f[2]),
-                        _mm_set_pd(f[5], f[4]),
-                    ],
-                }
-            }
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        {
-            Self { p: *f }
-        }
-    }
-
-    /// `(s0 f0 + s2 f2 + s4 f4) + (s1 f1 + s3 f3 + s5 f5)`.
-    #[inline(always)]
-    fn dot(&self, s: &[f64; 6]) -> f64 {
-        #[cfg(target_arch = "x86_64")]
-        {
-            use core::arch::x86_64::*;
-            // SAFETY: SSE2 is part of the x86-64 baseline; `s` is six contiguous f64 (unaligned
-            // loads).
-            unsafe {
-                let s01 = _mm_loadu_pd(s.as_ptr());
-                let s23 = _mm_loadu_pd(s.as_ptr().add(2));
-                let s45 = _mm_loadu_pd(s.as_ptr().add(4));
-                let acc = _mm_add_pd(
-                    _mm_add_pd(_mm_mul_pd(s01, self.p[0]), _mm_mul_pd(s23, self.p[1])),
-                    _mm_mul_pd(s45, self.p[2]),
-                );
-                _mm_cvtsd_f64(acc) + _mm_cvtsd_f64(_mm_unpackhi_pd(acc, acc))
-            }
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        {
-            let f = &self.p;
-            (s[0] * f[0] + s[2] * f[2] + s[4] * f[4]) + (s[1] * f[1] + s[3] * f[3] + s[5] * f[5])
-        }
     }
 }
 

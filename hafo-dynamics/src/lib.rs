@@ -70,6 +70,7 @@ pub mod minverse;
 pub mod model;
 pub mod rnea;
 pub mod sim;
+mod simd;
 pub mod spatial;
 
 pub use aba::{aba, aba_with_external_forces};

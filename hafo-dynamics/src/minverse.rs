@@ -53,20 +53,11 @@ pub fn mass_matrix_inverse_from_q(
         return mass_matrix_inverse(model, data);
     }
     #[cfg(target_arch = "x86_64")]
-    if has_avx2_fma() {
+    if crate::simd::has_avx2_fma() {
         // SAFETY: the CPU supports AVX2 and FMA (checked just above).
         return unsafe { by_articulated_bodies_avx2(model, data, q) };
     }
     by_articulated_bodies(model, data, q)
-}
-
-/// Whether the CPU has AVX2 and FMA (checked once).
-#[cfg(target_arch = "x86_64")]
-fn has_avx2_fma() -> bool {
-    static FLAG: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    *FLAG.get_or_init(|| {
-        std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")
-    })
 }
 
 /// [`by_articulated_bodies`] compiled for AVX2 + FMA (4-lane column sweeps).

@@ -234,14 +234,7 @@ impl OriginInertia {
     /// Expresses in frame `a` the body inertia `i` given in frame `b`.
     #[inline]
     pub fn from_inertia(i: &Inertia, a_from_b: &SE3) -> Self {
-        #[cfg(target_arch = "x86_64")]
-        {
-            from_inertia_sse2(i, a_from_b)
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        {
-            from_inertia_scalar(i, a_from_b)
-        }
+        crate::simd::origin_inertia(i, a_from_b)
     }
 
     /// The momentum `I v`.
@@ -275,94 +268,6 @@ impl OriginInertia {
     }
 }
 
-/// [`OriginInertia::from_inertia`] on scalars: `c = R com + t`, `I = R I_c Rᵀ + m (|c|² 1 - c cᵀ)`.
-#[cfg_attr(target_arch = "x86_64", allow(dead_code))]
-#[inline(always)]
-fn from_inertia_scalar(i: &Inertia, a_from_b: &SE3) -> OriginInertia {
-    let r = &a_from_b.rotation;
-    let c = r * i.com + a_from_b.translation;
-    let m = i.mass;
-    // R I_c Rᵀ is symmetric: the lower triangle mirrors the upper.
-    let a = r * i.rotational_inertia_at_com;
-    let row = |k: usize, l: usize| a.row(k).transpose().dot(&r.row(l).transpose());
-    let cc = c.norm_squared();
-    let (xx, yy, zz) = (
-        row(0, 0) + m * (cc - c.x * c.x),
-        row(1, 1) + m * (cc - c.y * c.y),
-        row(2, 2) + m * (cc - c.z * c.z),
-    );
-    let (xy, xz, yz) = (
-        row(0, 1) - m * c.x * c.y,
-        row(0, 2) - m * c.x * c.z,
-        row(1, 2) - m * c.y * c.z,
-    );
-    OriginInertia {
-        mass: m,
-        first_moment: c * m,
-        rotational: Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz),
-    }
-}
-
-/// [`OriginInertia::from_inertia`] with each 3-vector column held as an (x, y) SSE2 pair plus a
-/// scalar z: about 40 % fewer instructions than the scalar form, which CRBA runs once per body.
-#[cfg(target_arch = "x86_64")]
-#[inline(always)]
-fn from_inertia_sse2(i: &Inertia, a_from_b: &SE3) -> OriginInertia {
-    use core::arch::x86_64::*;
-    let r = a_from_b.rotation.data.0;
-    let ic = i.rotational_inertia_at_com.data.0;
-    let t = &a_from_b.translation;
-    let m = i.mass;
-    // SAFETY: SSE2 is part of the x86-64 baseline; every load reads two f64 of a [f64; 3].
-    unsafe {
-        let xy = |v: &[f64; 3]| _mm_loadu_pd(v.as_ptr());
-        let splat = |v: f64| _mm_set1_pd(v);
-        let (r0, r1, r2) = (xy(&r[0]), xy(&r[1]), xy(&r[2]));
-        // Σ_m column_m w_m for the columns of R: ((x, y) pair, z).
-        let comb = |w: [f64; 3]| {
-            let p = _mm_add_pd(
-                _mm_add_pd(_mm_mul_pd(r0, splat(w[0])), _mm_mul_pd(r1, splat(w[1]))),
-                _mm_mul_pd(r2, splat(w[2])),
-            );
-            (p, r[0][2] * w[0] + r[1][2] * w[1] + r[2][2] * w[2])
-        };
-        // A = R I_c by columns, then column l of A Rᵀ = Σ_m A_m R[l][m].
-        let a = [comb(ic[0]), comb(ic[1]), comb(ic[2])];
-        let bcol = |l: usize| {
-            let w = [r[0][l], r[1][l], r[2][l]];
-            let p = _mm_add_pd(
-                _mm_add_pd(
-                    _mm_mul_pd(a[0].0, splat(w[0])),
-                    _mm_mul_pd(a[1].0, splat(w[1])),
-                ),
-                _mm_mul_pd(a[2].0, splat(w[2])),
-            );
-            (p, a[0].1 * w[0] + a[1].1 * w[1] + a[2].1 * w[2])
-        };
-        let (b0, b1, b2) = (bcol(0), bcol(1), bcol(2));
-        let lo = |p: __m128d| _mm_cvtsd_f64(p);
-        let hi = |p: __m128d| _mm_cvtsd_f64(_mm_unpackhi_pd(p, p));
-        let (cxy, cz) = comb([i.com.x, i.com.y, i.com.z]);
-        let (cx, cy, cz) = (lo(cxy) + t.x, hi(cxy) + t.y, cz + t.z);
-        let cc = cx * cx + cy * cy + cz * cz;
-        let (xx, yy, zz) = (
-            lo(b0.0) + m * (cc - cx * cx),
-            hi(b1.0) + m * (cc - cy * cy),
-            b2.1 + m * (cc - cz * cz),
-        );
-        let (xy_, xz, yz) = (
-            lo(b1.0) - m * cx * cy,
-            lo(b2.0) - m * cx * cz,
-            hi(b2.0) - m * cy * cz,
-        );
-        OriginInertia {
-            mass: m,
-            first_moment: Vector3::new(cx * m, cy * m, cz * m),
-            rotational: Matrix3::new(xx, xy_, xz, xy_, yy, yz, xz, yz, zz),
-        }
-    }
-}
-
 #[cfg(test)]
 mod origin_tests {
     use super::*;
@@ -375,7 +280,7 @@ mod origin_tests {
             Matrix3::new(0.01, 0.001, 0.0, 0.001, 0.02, -0.002, 0.0, -0.002, 0.015),
         );
         let x = SE3::from_rpy_xyz([-1.1, 0.2, 0.4], [0.6, 0.0, -0.3]);
-        let a = from_inertia_scalar(&i, &x);
+        let a = crate::simd::origin_inertia_plain(&i, &x);
         let b = OriginInertia::from_inertia(&i, &x);
         assert!((a.matrix() - b.matrix()).amax() < 1e-15);
         assert!((b.matrix() - i.transformed(&x).matrix()).amax() < 1e-14);
