@@ -28,8 +28,8 @@ pub enum Preset {
     /// Meant to learn fastest per wall-clock second on a 2-core CPU (docs/reproducing.md lists every deviation
     /// from [`Preset::Paper`] with what was measured): networks [256, 128, 64], 1024 environments, observation
     /// normalisation, force-level and α steps of +0.05 / −0.05 per episode, a penalty-curriculum horizon scaled to
-    /// the environment count, the ω_xy penalty among the scaled terms, initial σ 0.4 / 0.6 with the lower body's σ
-    /// held at or below 0.4, upper-body entropy 0.001, contact tolerance 1e-3 and a reset twist of ±0.1.
+    /// the environment count, the ω_xy penalty among the scaled terms, initial σ 0.5 / 0.6, upper-body entropy
+    /// 0.001, contact tolerance 1e-3 and a reset twist of ±0.1.
     Cpu,
 }
 
@@ -140,13 +140,11 @@ impl Preset {
             ..NetworkConfig::default()
         };
         // FALCON's initial action σ per agent: 0.8 for the lower body, 0.6 for the upper body. On the CPU the
-        // lower body starts at 0.4: with 0.8 it spent its first 150 iterations bringing σ down to 0.45
-        // while every episode fell at about 1 s. Its σ is also held at or below 0.4: free under entropy
-        // 0.01 it rose to 0.74-0.92 over the hour, and the stochastic training episodes then fell 2-3x as
-        // often as the policy's means (`training_falls --noise`, docs/reproducing.md finding 23).
+        // lower body starts at 0.5: with 0.8 it spent its first 150 iterations bringing σ down to 0.45
+        // while every episode fell at about 1 s. Its σ stays free: held at or below 0.4 it made a policy
+        // that fell more under the training forces (docs/reproducing.md, finding 23).
         let lower = NetworkConfig {
-            init_std: if self == Self::Cpu { 0.4 } else { 0.8 },
-            max_std: (self == Self::Cpu).then_some(0.4),
+            init_std: if self == Self::Cpu { 0.5 } else { 0.8 },
             ..net.clone()
         };
         let upper = NetworkConfig {
