@@ -4,7 +4,7 @@
 //!
 //! `cargo run --release --example train_g1 [-- --preset cpu|paper --minutes M --iterations N --envs N --seed S
 //! --threads K --out DIR --resume CKPT --hidden 256,128,64 --epochs E --mini-batches B --steps T --lr LR
-//! --entropy C[,C_upper] --init-std S[,S_upper] --max-std S|none[,S_upper|none] --solver SWEEPS[,TOL] --eval-envs N --no-eval --no-tensorboard
+//! --entropy C[,C_upper] --init-std S[,S_upper] --max-std S|none[,S_upper|none] --anneal-std LEVEL,SIGMA --solver SWEEPS[,TOL] --eval-envs N --no-eval --no-tensorboard
 //! --save-interval K --variant hafo|wo-da|wo-force|upper-fix|upper-ol --env-block K]`
 //!
 //! `--variant` picks what is trained (`hafo::variant`, docs/reproducing.md "Variants"): HAFO's two agents with
@@ -21,6 +21,10 @@
 //! with the same global environments gives the same run bit for bit (`mpirun -np 1 ... --envs R·E` too), and a
 //! plain process reproduces it with `--envs R·E --env-block 32`. Started without mpirun (and `--env-block`),
 //! it takes every sum in one block: the single-process numbers, the same with and without the feature.
+//!
+//! `--max-std` bounds each agent's action σ (`none`: free, the default); `--anneal-std LEVEL,SIGMA` bounds the
+//! lower body's σ by SIGMA from the iteration at which the force curriculum's mean level is at least LEVEL
+//! (`hafo::presets::StdAnneal`; a resumed run needs the same flag).
 //!
 //! Defaults: the `cpu` preset (docs/reproducing.md), 60 minutes of wall time, outputs in `runs/train_g1`
 //! (`metrics.csv` and the same metrics as TensorBoard scalars in `events.out.tfevents.*` unless `--no-tensorboard`, checkpoints, `policy.safetensors` + `policy.json`, `policy.onnx` and one ONNX model per
@@ -61,6 +65,7 @@ struct Args {
     entropy: Option<Vec<f64>>,
     init_std: Option<Vec<f64>>,
     max_std: Option<Vec<Option<f64>>>,
+    anneal_std: Option<hafo::presets::StdAnneal>,
     solver: Option<(usize, Option<f64>)>,
     eval_envs: usize,
     eval: bool,
@@ -73,7 +78,7 @@ struct Args {
 
 const FLAGS: &str =
     "--preset --minutes --iterations --envs --seed --threads --out --resume --hidden --epochs \
-                     --mini-batches --steps --lr --entropy --init-std --max-std --solver --eval-envs --no-eval --no-tensorboard --motions \
+                     --mini-batches --steps --lr --entropy --init-std --max-std --anneal-std --solver --eval-envs --no-eval --no-tensorboard --motions \
                      --save-interval --variant --env-block";
 
 /// Parses `--flag value` pairs; unknown flags and bad values are errors.
@@ -95,6 +100,7 @@ fn parse_args() -> Result<Args, String> {
         entropy: None,
         init_std: None,
         max_std: None,
+        anneal_std: None,
         solver: None,
         eval_envs: 16,
         eval: true,
@@ -181,6 +187,21 @@ fn parse_args() -> Result<Args, String> {
                     })
                     .collect::<Result<Vec<_>, _>>()?;
                 a.max_std = Some(e);
+            }
+            "--anneal-std" => {
+                let v = value.split(',').map(real).collect::<Result<Vec<_>, _>>()?;
+                match v[..] {
+                    [level, sigma] if (0.0..=1.0).contains(&level) && sigma > 0.0 => {
+                        a.anneal_std = Some(hafo::presets::StdAnneal {
+                            agent: 0,
+                            from_level: level,
+                            max_std: sigma as f32,
+                        });
+                    }
+                    _ => return Err(format!(
+                        "--anneal-std {value}: need LEVEL,SIGMA with LEVEL in [0, 1] and SIGMA > 0"
+                    )),
+                }
             }
             "--solver" => {
                 let mut parts = value.split(',');
@@ -410,7 +431,9 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         );
         b
     });
-    let rows = runner.learn_with(args.iterations, |m| {
+    let anneal = args.anneal_std;
+    let adjust = |r: &mut Runner<HafoG1Env>| anneal.map_or(Ok(()), |a| a.apply(r));
+    let rows = runner.learn_adjusting(args.iterations, adjust, |m| {
         let elapsed = start.elapsed();
         if let Some(b) = &bar {
             b.set_position(elapsed.as_secs().min(budget.as_secs()));

@@ -11,10 +11,83 @@
 //! assert!(cpu.train.agents[0].actor_hidden[0] < 512);
 //! ```
 
-use hafo_ppo::{NetworkConfig, PpoConfig, TrainConfig};
+use hafo_ppo::{NetworkConfig, PpoConfig, PpoError, Runner, TrainConfig};
 use serde::{Deserialize, Serialize};
 
-use crate::env::HafoEnvConfig;
+use crate::env::{HafoEnvConfig, HafoG1Env};
+
+/// Lowers one agent's σ bound once the force curriculum is near its top: exploration stays free while the
+/// policy learns to withstand the forces, then the agent trains on with little noise (`train_g1
+/// --anneal-std LEVEL,SIGMA`). A function of the curriculum's mean level only (over every environment of
+/// every rank), so a resumed run and a data-parallel run make the same choice as an uninterrupted one.
+///
+/// ```
+/// use hafo::presets::StdAnneal;
+/// let a = StdAnneal { agent: 0, from_level: 0.95, max_std: 0.3 };
+/// assert_eq!(a.bound(0.5, None), None);
+/// assert_eq!(a.bound(0.97, None), Some(0.3));
+/// assert_eq!(a.bound(0.97, Some(0.2)), Some(0.2));
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StdAnneal {
+    /// The agent (0: lower body).
+    pub agent: usize,
+    /// Mean force level from which the lower bound holds.
+    pub from_level: f64,
+    /// σ bound from that level on.
+    pub max_std: f32,
+}
+
+impl StdAnneal {
+    /// The σ bound at curriculum mean level `mean_level`, given the configured one (`base`): the tighter of
+    /// the two from `from_level` on, `base` below it.
+    #[must_use]
+    pub fn bound(&self, mean_level: f64, base: Option<f32>) -> Option<f32> {
+        if mean_level >= self.from_level {
+            Some(base.map_or(self.max_std, |b| b.min(self.max_std)))
+        } else {
+            base
+        }
+    }
+
+    /// Sets the agent's bound in `runner` from its environments' curriculum (a collective in a data-parallel
+    /// run: the mean level over every rank).
+    ///
+    /// # Errors
+    /// An agent index out of range, a policy without a σ bound ([`hafo_ppo::ActorCritic::set_max_std`]),
+    /// or a failed exchange between ranks.
+    pub fn apply(&self, runner: &mut Runner<HafoG1Env>) -> Result<(), PpoError> {
+        let local = runner.env.curriculum().mean_level();
+        let comm = runner.ppo.communicator().clone();
+        let level = if comm.size() == 1 {
+            local
+        } else {
+            let all = hafo_ppo::dist::all_gather_f64(&*comm, &[local])?;
+            all.iter().sum::<f64>() / all.len() as f64
+        };
+        let base = runner
+            .train_config
+            .agents
+            .get(self.agent)
+            .ok_or(PpoError::InvalidConfig {
+                field: "anneal_std.agent",
+                value: self.agent.to_string(),
+                reason: "no such agent",
+            })?
+            .max_std;
+        let bound = self.bound(level, base);
+        let agent = &mut runner.ppo.agents[self.agent];
+        if agent.policy.set_max_std(bound) {
+            Ok(())
+        } else {
+            Err(PpoError::InvalidConfig {
+                field: "anneal_std",
+                value: format!("agent {}", self.agent),
+                reason: "this agent's policy has no σ bound to set",
+            })
+        }
+    }
+}
 
 /// A named training set-up.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

@@ -57,6 +57,12 @@ pub trait ActorCritic: Send {
     /// How many threads the networks' matrix products may use (1: sequential). The trainer calls it once,
     /// with `TrainConfig::threads` under `Parallelism::Matmul` and 1 otherwise; the default ignores it.
     fn set_matmul_threads(&mut self, _threads: usize) {}
+    /// Replaces the upper bound on σ (`None`: no bound) and applies it at once; a schedule calls it between
+    /// iterations (`Runner::learn_adjusting`). Returns `false` (the default) when the policy has no such
+    /// bound, in which case nothing changed.
+    fn set_max_std(&mut self, _max_std: Option<f32>) -> bool {
+        false
+    }
     /// The gradients the last backward passes left (what [`ActorCritic::step_actor`] and
     /// [`ActorCritic::step_critic`] will apply), for adding the gradients of several blocks of a mini-batch
     /// (reduction blocks, data-parallel training). `None` (the default): unsupported, and the trainer then
@@ -376,6 +382,11 @@ impl ActorCritic for MlpActorCritic {
             "std": format!("{prefix}.std"),
         })
     }
+    fn set_max_std(&mut self, max_std: Option<f32>) -> bool {
+        self.max_std = max_std;
+        self.bound_std();
+        true
+    }
     fn set_matmul_threads(&mut self, threads: usize) {
         let par = if threads > 1 {
             faer::Par::rayon(threads)
@@ -459,6 +470,28 @@ mod tests {
         let down = run(Some(0.45), 1.0);
         assert_eq!(down, run(None, 1.0));
         assert!(down.iter().all(|&s| s < 0.4));
+    }
+
+    /// A bound set between steps applies at once and holds after; lifting it lets σ grow again.
+    #[test]
+    fn set_max_std_applies_at_once() {
+        let mut p = MlpActorCritic::new(
+            3,
+            3,
+            2,
+            &net(0.8, None),
+            AdamWConfig::default(),
+            &mut Rng::new(2),
+        )
+        .unwrap();
+        assert!(p.set_max_std(Some(0.3)));
+        assert_eq!(p.std, vec![0.3, 0.3]);
+        p.std_grad.fill(-1.0);
+        p.step_actor(1e-2, 1e9);
+        assert_eq!(p.std, vec![0.3, 0.3]);
+        assert!(p.set_max_std(None));
+        p.step_actor(1e-2, 1e9);
+        assert!(p.std.iter().all(|&s| s > 0.3));
     }
 
     /// σ read from a checkpoint saved without a bound is bounded on load.

@@ -197,3 +197,50 @@ fn custom_policies_resume_exactly() {
     assert_eq!(got, expected);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `learn_adjusting` calls its adjustment before every iteration, with the runner: a σ bound it sets shows in
+/// the next iteration's metrics, and the run equals one that sets the same bound by hand between iterations.
+#[test]
+fn learn_adjusting_adjusts_before_every_iteration() {
+    let schedule = |iteration: usize| if iteration >= 2 { Some(0.5) } else { None };
+    let mut calls = 0;
+    let mut adjusted = Runner::new(env(), train_config(), quiet()).unwrap();
+    let rows = adjusted
+        .learn_adjusting(
+            4,
+            |r| {
+                calls += 1;
+                let it = r.iteration();
+                assert!(r.ppo.agents[0].policy.set_max_std(schedule(it)));
+                Ok(())
+            },
+            |_| true,
+        )
+        .unwrap();
+    assert_eq!(calls, 4);
+    assert!(rows[0].agents[0].update.mean_std > 0.9, "{}", rows[0].agents[0].update.mean_std);
+    assert!(rows[2..].iter().all(|m| m.agents[0].update.mean_std <= 0.5));
+    let mut by_hand = Runner::new(env(), train_config(), quiet()).unwrap();
+    let mut expected = Vec::new();
+    for it in 0..4 {
+        assert!(by_hand.ppo.agents[0].policy.set_max_std(schedule(it)));
+        expected.push(by_hand.iterate().unwrap().without_timing());
+    }
+    let got: Vec<_> = rows.iter().map(IterationMetrics::without_timing).collect();
+    assert_eq!(got, expected);
+    // An adjustment's error stops the run with it.
+    let e = adjusted
+        .learn_adjusting(
+            2,
+            |_| {
+                Err(PpoError::InvalidConfig {
+                    field: "test",
+                    value: String::new(),
+                    reason: "stop",
+                })
+            },
+            |_| true,
+        )
+        .unwrap_err();
+    assert!(e.to_string().contains("stop"), "{e}");
+}

@@ -363,11 +363,30 @@ impl<E: VecEnv> Runner<E> {
     pub fn learn_with(
         &mut self,
         iterations: usize,
+        keep_going: impl FnMut(&IterationMetrics) -> bool,
+    ) -> Result<Vec<IterationMetrics>, PpoError> {
+        self.learn_adjusting(iterations, |_| Ok(()), keep_going)
+    }
+
+    /// As [`Runner::learn_with`], calling `adjust` before every iteration with the runner itself, for
+    /// schedules that change the trainer between iterations (e.g. [`ActorCritic::set_max_std`] from the
+    /// environment's state). For exact resume an adjustment must be a function of what a checkpoint restores
+    /// (the environment's state, the iteration, the weights); in a data-parallel run it must be the same on
+    /// every rank.
+    ///
+    /// # Errors
+    /// Whatever `adjust` returns stops the run with that error (no final checkpoint), and the errors of
+    /// [`Runner::learn_with`].
+    pub fn learn_adjusting(
+        &mut self,
+        iterations: usize,
+        mut adjust: impl FnMut(&mut Self) -> Result<(), PpoError>,
         mut keep_going: impl FnMut(&IterationMetrics) -> bool,
     ) -> Result<Vec<IterationMetrics>, PpoError> {
         let end = self.iteration.saturating_add(iterations);
         let mut rows = Vec::with_capacity(iterations.min(4096));
         while self.iteration < end {
+            adjust(self)?;
             let m = self.iterate()?;
             self.log(&m, end)?;
             let it = self.iteration;
