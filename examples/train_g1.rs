@@ -4,7 +4,7 @@
 //!
 //! `cargo run --release --example train_g1 [-- --preset cpu|paper --minutes M --iterations N --envs N --seed S
 //! --threads K --out DIR --resume CKPT --hidden 256,128,64 --epochs E --mini-batches B --steps T --lr LR
-//! --entropy C[,C_upper] --init-std S[,S_upper] --max-std S|none[,S_upper|none] --anneal-std LEVEL,SIGMA --solver SWEEPS[,TOL] --eval-envs N --no-eval --no-tensorboard
+//! --entropy C[,C_upper] --init-std S[,S_upper] --max-std S|none[,S_upper|none] --anneal-std LEVEL,SIGMA|none --solver SWEEPS[,TOL] --eval-envs N --no-eval --no-tensorboard
 //! --save-interval K --variant hafo|wo-da|wo-force|upper-fix|upper-ol --env-block K]`
 //!
 //! `--variant` picks what is trained (`hafo::variant`, docs/reproducing.md "Variants"): HAFO's two agents with
@@ -24,7 +24,7 @@
 //!
 //! `--max-std` bounds each agent's action σ (`none`: free, the default); `--anneal-std LEVEL,SIGMA` bounds the
 //! lower body's σ by SIGMA from the iteration at which the force curriculum's mean level is at least LEVEL
-//! (`hafo::presets::StdAnneal`; a resumed run needs the same flag).
+//! (`hafo::presets::StdAnneal`; the `cpu` preset: 0.95,0.25; `none`: never).
 //!
 //! Defaults: the `cpu` preset (docs/reproducing.md), 60 minutes of wall time, outputs in `runs/train_g1`
 //! (`metrics.csv` and the same metrics as TensorBoard scalars in `events.out.tfevents.*` unless `--no-tensorboard`, checkpoints, `policy.safetensors` + `policy.json`, `policy.onnx` and one ONNX model per
@@ -65,7 +65,8 @@ struct Args {
     entropy: Option<Vec<f64>>,
     init_std: Option<Vec<f64>>,
     max_std: Option<Vec<Option<f64>>>,
-    anneal_std: Option<hafo::presets::StdAnneal>,
+    /// `None`: the preset's; `Some(None)`: none.
+    anneal_std: Option<Option<hafo::presets::StdAnneal>>,
     solver: Option<(usize, Option<f64>)>,
     eval_envs: usize,
     eval: bool,
@@ -188,19 +189,22 @@ fn parse_args() -> Result<Args, String> {
                     .collect::<Result<Vec<_>, _>>()?;
                 a.max_std = Some(e);
             }
+            "--anneal-std" if value == "none" => a.anneal_std = Some(None),
             "--anneal-std" => {
                 let v = value.split(',').map(real).collect::<Result<Vec<_>, _>>()?;
                 match v[..] {
                     [level, sigma] if (0.0..=1.0).contains(&level) && sigma > 0.0 => {
-                        a.anneal_std = Some(hafo::presets::StdAnneal {
+                        a.anneal_std = Some(Some(hafo::presets::StdAnneal {
                             agent: 0,
                             from_level: level,
                             max_std: sigma as f32,
-                        });
+                        }));
                     }
-                    _ => return Err(format!(
+                    _ => {
+                        return Err(format!(
                         "--anneal-std {value}: need LEVEL,SIGMA with LEVEL in [0, 1] and SIGMA > 0"
-                    )),
+                    ))
+                    }
                 }
             }
             "--solver" => {
@@ -384,7 +388,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     if lead {
         println!(
             "train_g1: variant {} ({}) | preset {} | {} envs{} × {} steps | networks {:?} | {} threads | budget {} min{} | \
-             out {}",
+             σ anneal {} | out {}",
             args.variant,
             args.variant.paper_row(),
             args.preset.name(),
@@ -403,6 +407,10 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             } else {
                 format!(" or {} iterations", args.iterations)
             },
+            args.anneal_std.unwrap_or(cfg.anneal_std).map_or("none".into(), |a| format!(
+                "lower body ≤ {} from force level {}",
+                a.max_std, a.from_level
+            )),
             args.out.display()
         );
     }
@@ -431,7 +439,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         );
         b
     });
-    let anneal = args.anneal_std;
+    let anneal = args.anneal_std.unwrap_or(cfg.anneal_std);
     let adjust = |r: &mut Runner<HafoG1Env>| anneal.map_or(Ok(()), |a| a.apply(r));
     let rows = runner.learn_adjusting(args.iterations, adjust, |m| {
         let elapsed = start.elapsed();

@@ -101,8 +101,9 @@ pub enum Preset {
     /// Meant to learn fastest per wall-clock second on a 2-core CPU (docs/reproducing.md lists every deviation
     /// from [`Preset::Paper`] with what was measured): networks [256, 128, 64], 1024 environments, observation
     /// normalisation, force-level and α steps of +0.05 / −0.05 per episode, a penalty-curriculum horizon scaled to
-    /// the environment count, the ω_xy penalty among the scaled terms, initial σ 0.5 / 0.6, upper-body entropy
-    /// 0.001, contact tolerance 1e-3 and a reset twist of ±0.1.
+    /// the environment count, the ω_xy penalty among the scaled terms, initial σ 0.5 / 0.6, the lower body's σ
+    /// bounded by 0.25 once the force level reaches 0.95 ([`StdAnneal`]), upper-body entropy 0.001, contact
+    /// tolerance 1e-3 and a reset twist of ±0.1.
     Cpu,
 }
 
@@ -113,6 +114,8 @@ pub struct PresetConfigs {
     pub env: HafoEnvConfig,
     /// Trainer (PPO and one network per agent: lower body, upper body).
     pub train: TrainConfig,
+    /// A σ bound the trainer applies from a force level on ([`StdAnneal`]), if any.
+    pub anneal_std: Option<StdAnneal>,
 }
 
 impl Preset {
@@ -232,6 +235,13 @@ impl Preset {
                 threads,
                 ..TrainConfig::default()
             },
+            // The lower body explores freely until the force level reaches 0.95, then trains on with σ at most
+            // 0.25, so that the training episodes fall about as often as the policy's means (finding 23).
+            anneal_std: (self == Self::Cpu).then_some(StdAnneal {
+                agent: 0,
+                from_level: 0.95,
+                max_std: 0.25,
+            }),
         }
     }
 }

@@ -218,7 +218,11 @@ fn learn_adjusting_adjusts_before_every_iteration() {
         )
         .unwrap();
     assert_eq!(calls, 4);
-    assert!(rows[0].agents[0].update.mean_std > 0.9, "{}", rows[0].agents[0].update.mean_std);
+    assert!(
+        rows[0].agents[0].update.mean_std > 0.9,
+        "{}",
+        rows[0].agents[0].update.mean_std
+    );
     assert!(rows[2..].iter().all(|m| m.agents[0].update.mean_std <= 0.5));
     let mut by_hand = Runner::new(env(), train_config(), quiet()).unwrap();
     let mut expected = Vec::new();
