@@ -24,7 +24,7 @@
 //!
 //! `--max-std` bounds each agent's action σ (`none`: free, the default); `--anneal-std LEVEL,SIGMA` bounds the
 //! lower body's σ by SIGMA from the iteration at which the force curriculum's mean level is at least LEVEL
-//! (`hafo::presets::StdAnneal`; the `cpu` preset: 0.95,0.25; `none`: never).
+//! (`hafo::presets::StdAnneal`; `none`, the presets' default: never).
 //!
 //! Defaults: the `cpu` preset (docs/reproducing.md), 60 minutes of wall time, outputs in `runs/train_g1`
 //! (`metrics.csv` and the same metrics as TensorBoard scalars in `events.out.tfevents.*` unless `--no-tensorboard`, checkpoints, `policy.safetensors` + `policy.json`, `policy.onnx` and one ONNX model per

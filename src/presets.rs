@@ -101,9 +101,8 @@ pub enum Preset {
     /// Meant to learn fastest per wall-clock second on a 2-core CPU (docs/reproducing.md lists every deviation
     /// from [`Preset::Paper`] with what was measured): networks [256, 128, 64], 1024 environments, observation
     /// normalisation, force-level and α steps of +0.05 / −0.05 per episode, a penalty-curriculum horizon scaled to
-    /// the environment count, the ω_xy penalty among the scaled terms, initial σ 0.5 / 0.6, the lower body's σ
-    /// bounded by 0.25 once the force level reaches 0.95 ([`StdAnneal`]), upper-body entropy 0.001, contact
-    /// tolerance 1e-3 and a reset twist of ±0.1.
+    /// the environment count, the ω_xy penalty among the scaled terms, initial σ 0.5 / 0.6, upper-body entropy
+    /// 0.001, contact tolerance 1e-3 and a reset twist of ±0.1.
     Cpu,
 }
 
@@ -235,13 +234,10 @@ impl Preset {
                 threads,
                 ..TrainConfig::default()
             },
-            // The lower body explores freely until the force level reaches 0.95, then trains on with σ at most
-            // 0.25, so that the training episodes fall about as often as the policy's means (finding 23).
-            anneal_std: (self == Self::Cpu).then_some(StdAnneal {
-                agent: 0,
-                from_level: 0.95,
-                max_std: 0.25,
-            }),
+            // None by default: `--anneal-std 0.95,0.25` lifted the training length for a while but let the
+            // penalty curriculum rise to the full weights, and the policy then fell more under 30 N hand
+            // loads (docs/reproducing.md, finding 24).
+            anneal_std: None,
         }
     }
 }
